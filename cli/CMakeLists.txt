@@ -1,5 +1,12 @@
 find_package(CLI11 CONFIG QUIET)
-add_executable(labctl labctl.cpp)
+# One file per command group (cli/command.hpp); labctl.cpp registers them.
+add_executable(labctl
+  labctl.cpp
+  cmd_catalogue.cpp
+  cmd_run.cpp
+  cmd_hardware.cpp
+)
+target_include_directories(labctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(labctl PRIVATE robustlab_lab robustlab_hardware robustlab_warnings)
 if(CLI11_FOUND)
   target_link_libraries(labctl PRIVATE CLI11::CLI11)

@@ -86,3 +86,13 @@ if(pos LESS 0)
   message(FATAL_ERROR "diverged run does not say so: ${LAST_OUT}")
 endif()
 message(STATUS "labctl CLI checks passed")
+
+# The help lists every command group, hw included (it has its own parser).
+expect_exit(0 ${LABCTL} --help)
+foreach(cmd scenarios controllers run compare hw)
+  string(FIND "${LAST_OUT}" "  ${cmd} " pos)
+  if(pos LESS 0)
+    message(FATAL_ERROR "labctl --help does not list '${cmd}':\n${LAST_OUT}")
+  endif()
+endforeach()
+expect_exit(0 ${LABCTL} hw --help)
