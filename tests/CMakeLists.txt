@@ -35,6 +35,7 @@ add_test(NAME labctl_cli COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl>
 set_tests_properties(labctl_cli PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios")
 robustlab_test(test_alloc SOURCES test_alloc.cpp LIBS robustlab_lab)
 add_subdirectory(hardware)
+add_subdirectory(db)
 add_subdirectory(cool)
 robustlab_test(test_servo_plant SOURCES test_servo_plant.cpp LIBS robustlab_lab)
 

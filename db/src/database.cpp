@@ -1,5 +1,8 @@
 #include "robustlab/db/database.hpp"
 
+#include "robustlab/db/migrations.hpp"
+#include "robustlab/db/sqlite.hpp"
+
 #include <sqlite3.h>
 
 #include <bit>
@@ -15,76 +18,6 @@ using nlohmann::json;
 
 namespace {
 
-// A prepared statement, finalized on scope exit. Methods throw DbError.
-class Stmt {
- public:
-  Stmt(sqlite3* db, const char* sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql, -1, &s_, nullptr) != SQLITE_OK) fail("prepare");
-  }
-  ~Stmt() { sqlite3_finalize(s_); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-
-  Stmt& bind(int i, long long v) { check(sqlite3_bind_int64(s_, i, v)); return *this; }
-  Stmt& bind(int i, double v) { check(sqlite3_bind_double(s_, i, v)); return *this; }
-  Stmt& bind(int i, const std::string& v) {
-    check(sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-    return *this;
-  }
-  Stmt& bindNull(int i) { check(sqlite3_bind_null(s_, i)); return *this; }
-  Stmt& bindBlob(int i, const void* p, std::size_t n) {
-    check(sqlite3_bind_blob64(s_, i, p, n, SQLITE_STATIC));
-    return *this;
-  }
-  // true while there is a row.
-  bool step() {
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    fail("step");
-    return false;
-  }
-  void run() {
-    while (step()) {
-    }
-    reset();
-  }
-  void reset() {
-    sqlite3_reset(s_);
-    sqlite3_clear_bindings(s_);
-  }
-  long long i64(int c) { return sqlite3_column_int64(s_, c); }
-  double f64(int c) { return sqlite3_column_double(s_, c); }
-  bool isNull(int c) { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
-  std::string text(int c) {
-    const auto* p = sqlite3_column_text(s_, c);
-    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(s_, c)))
-             : std::string();
-  }
-  const void* blob(int c, std::size_t* n) {
-    const void* p = sqlite3_column_blob(s_, c);
-    *n = static_cast<std::size_t>(sqlite3_column_bytes(s_, c));
-    return p;
-  }
-
- private:
-  void check(int rc) {
-    if (rc != SQLITE_OK) fail("bind");
-  }
-  [[noreturn]] void fail(const char* what) { throw DbError(std::string("sqlite ") + what + ": " + sqlite3_errmsg(db_)); }
-  sqlite3* db_;
-  sqlite3_stmt* s_ = nullptr;
-};
-
-void exec(sqlite3* db, const char* sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "unknown error";
-    sqlite3_free(err);
-    throw DbError(std::string("sqlite: ") + msg + " in: " + sql);
-  }
-}
-
 sqlite3* openConnection(const std::filesystem::path& path) {
   sqlite3* db = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
@@ -98,69 +31,6 @@ sqlite3* openConnection(const std::filesystem::path& path) {
   exec(db, "PRAGMA foreign_keys = ON");
   return db;
 }
-
-// Versioned migrations: entry i brings the schema from version i to i + 1.
-const char* const kMigrations[] = {
-    R"sql(
-CREATE TABLE runs (
-  id INTEGER PRIMARY KEY AUTOINCREMENT,
-  scenario TEXT NOT NULL,
-  controller TEXT NOT NULL,
-  status TEXT NOT NULL,
-  mode TEXT NOT NULL,
-  speed REAL NOT NULL,
-  seed INTEGER NOT NULL,
-  duration REAL NOT NULL,
-  ts REAL NOT NULL,
-  created_at TEXT NOT NULL,
-  ended_at TEXT,
-  t_end REAL NOT NULL DEFAULT 0,
-  steps INTEGER NOT NULL DEFAULT 0,
-  cause TEXT NOT NULL DEFAULT '',
-  rows INTEGER NOT NULL DEFAULT 0,
-  channels TEXT NOT NULL,
-  joints TEXT NOT NULL,
-  conditions TEXT NOT NULL
-);
-CREATE INDEX runs_by_scenario ON runs(scenario);
-CREATE INDEX runs_by_status ON runs(status);
-CREATE TABLE params (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  name TEXT NOT NULL,
-  value TEXT NOT NULL,
-  PRIMARY KEY (run_id, name)
-);
-CREATE TABLE events (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  seq INTEGER NOT NULL,
-  t REAL NOT NULL,
-  name TEXT NOT NULL,
-  old TEXT NOT NULL,
-  new TEXT NOT NULL,
-  PRIMARY KEY (run_id, seq)
-);
-CREATE TABLE metrics (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  joint INTEGER NOT NULL,
-  joint_name TEXT NOT NULL,
-  metric TEXT NOT NULL,
-  value REAL,
-  reason TEXT NOT NULL DEFAULT '',
-  PRIMARY KEY (run_id, joint, metric)
-);
-CREATE TABLE series (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  channel INTEGER NOT NULL,
-  chunk INTEGER NOT NULL,
-  first_row INTEGER NOT NULL,
-  count INTEGER NOT NULL,
-  data BLOB NOT NULL,
-  PRIMARY KEY (run_id, channel, chunk)
-);
-)sql",
-    // 2: the backend a run ran on ("sim" or "hardware").
-    "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';",
-};
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
@@ -189,19 +59,6 @@ RunRecord readSummary(Stmt& s) {
   r.backend = s.text(18);
   return r;
 }
-
-struct Transaction {
-  explicit Transaction(sqlite3* db) : db_(db) { exec(db_, "BEGIN IMMEDIATE"); }
-  ~Transaction() {
-    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  void commit() {
-    exec(db_, "COMMIT");
-    done_ = true;
-  }
-  sqlite3* db_;
-  bool done_ = false;
-};
 
 }  // namespace
 
@@ -247,27 +104,15 @@ Database::~Database() {
 
 int Database::schemaVersion() {
   std::lock_guard lock(readMutex_);
-  Stmt s(reader_, "PRAGMA user_version");
-  return s.step() ? static_cast<int>(s.i64(0)) : 0;
+  return static_cast<int>(appliedMigrations(reader_).size());
 }
 
-void Database::migrate() {
-  int version = 0;
-  {
-    Stmt s(writer_, "PRAGMA user_version");
-    if (s.step()) version = static_cast<int>(s.i64(0));
-  }
-  constexpr int latest = static_cast<int>(std::size(kMigrations));
-  if (version > latest)
-    throw DbError("database '" + path_.string() + "' has schema version " + std::to_string(version) +
-                  ", newer than this labd (" + std::to_string(latest) + ")");
-  for (int v = version; v < latest; ++v) {
-    Transaction tx(writer_);
-    exec(writer_, kMigrations[v]);
-    exec(writer_, ("PRAGMA user_version = " + std::to_string(v + 1)).c_str());
-    tx.commit();
-  }
+std::vector<std::string> Database::migrationNames() {
+  std::lock_guard lock(readMutex_);
+  return appliedMigrations(reader_);
 }
+
+void Database::migrate() { applyMigrations(writer_, path_.string()); }
 
 long long Database::createRun(const RunRecord& r) {
   std::lock_guard lock(writeMutex_);

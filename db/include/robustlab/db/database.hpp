@@ -1,6 +1,6 @@
-// Run storage in SQLite (WAL mode, versioned migrations via PRAGMA user_version).
+// Run storage in SQLite (WAL mode, named migrations: db/src/migrations.cpp).
 //
-// Schema (version 1), see docs/server.md:
+// Schema of the runs (see docs/server.md):
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
 //   events  — gain changes applied during the run (t, name, old, new)
@@ -15,6 +15,7 @@
 // (WAL lets readers proceed while a run is being stored).
 #pragma once
 
+#include "robustlab/db/error.hpp"
 #include "robustlab/lab/recorder.hpp"
 
 #include <nlohmann/json.hpp>
@@ -30,11 +31,6 @@
 struct sqlite3;
 
 namespace rl::db {
-
-class DbError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // One run as stored. JSON members hold the API's shapes (docs/api.md).
 struct RunRecord {
@@ -70,7 +66,25 @@ class Database {
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
+  // The number of migrations applied, and their names in order.
   int schemaVersion();
+  std::vector<std::string> migrationNames();
+
+  // For the stores of other features (db/src/<feature>.cpp, using
+  // robustlab/db/sqlite.hpp): runs f(sqlite3*) on the write or the read
+  // connection while holding its lock. Keep f short: it blocks other writers
+  // (or readers).
+  template <class F>
+  decltype(auto) write(F&& f) {
+    std::lock_guard lock(writeMutex_);
+    return f(writer_);
+  }
+  template <class F>
+  decltype(auto) read(F&& f) {
+    std::lock_guard lock(readMutex_);
+    return f(reader_);
+  }
+  const std::filesystem::path& path() const { return path_; }
 
   // Inserts the run row (status running); returns its id. Uses record's names,
   // mode, speed, seed, duration, Ts, createdAt, channels, joints, conditions, params.

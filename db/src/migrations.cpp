@@ -1,0 +1,150 @@
+#include "robustlab/db/migrations.hpp"
+
+#include "robustlab/db/database.hpp"
+#include "robustlab/db/sqlite.hpp"
+
+#include <algorithm>
+#include <array>
+#include <set>
+
+namespace rl::db {
+
+namespace {
+
+// The list. Append new migrations at the end with a new, descriptive name.
+const std::array kMigrations = {
+    Migration{"0001-runs", R"sql(
+CREATE TABLE runs (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  scenario TEXT NOT NULL,
+  controller TEXT NOT NULL,
+  status TEXT NOT NULL,
+  mode TEXT NOT NULL,
+  speed REAL NOT NULL,
+  seed INTEGER NOT NULL,
+  duration REAL NOT NULL,
+  ts REAL NOT NULL,
+  created_at TEXT NOT NULL,
+  ended_at TEXT,
+  t_end REAL NOT NULL DEFAULT 0,
+  steps INTEGER NOT NULL DEFAULT 0,
+  cause TEXT NOT NULL DEFAULT '',
+  rows INTEGER NOT NULL DEFAULT 0,
+  channels TEXT NOT NULL,
+  joints TEXT NOT NULL,
+  conditions TEXT NOT NULL
+);
+CREATE INDEX runs_by_scenario ON runs(scenario);
+CREATE INDEX runs_by_status ON runs(status);
+CREATE TABLE params (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  value TEXT NOT NULL,
+  PRIMARY KEY (run_id, name)
+);
+CREATE TABLE events (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  t REAL NOT NULL,
+  name TEXT NOT NULL,
+  old TEXT NOT NULL,
+  new TEXT NOT NULL,
+  PRIMARY KEY (run_id, seq)
+);
+CREATE TABLE metrics (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  joint INTEGER NOT NULL,
+  joint_name TEXT NOT NULL,
+  metric TEXT NOT NULL,
+  value REAL,
+  reason TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (run_id, joint, metric)
+);
+CREATE TABLE series (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  channel INTEGER NOT NULL,
+  chunk INTEGER NOT NULL,
+  first_row INTEGER NOT NULL,
+  count INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  PRIMARY KEY (run_id, channel, chunk)
+);
+)sql"},
+    // The backend a run ran on ("sim" or "hardware").
+    Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+};
+
+// Databases from before named migrations counted them in PRAGMA user_version.
+constexpr int kLegacyCount = 2;
+
+void ensureTable(sqlite3* db) {
+  exec(db, "CREATE TABLE IF NOT EXISTS schema_migrations (name TEXT PRIMARY KEY, applied_at TEXT NOT NULL)");
+}
+
+}  // namespace
+
+std::span<const Migration> migrations() { return kMigrations; }
+
+std::vector<std::string> appliedMigrations(sqlite3* db) {
+  std::vector<std::string> out;
+  {
+    Stmt s(db, "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='schema_migrations'");
+    if (!s.step() || s.i64(0) == 0) return out;
+  }
+  Stmt s(db, "SELECT name FROM schema_migrations ORDER BY rowid");
+  while (s.step()) out.push_back(s.text(0));
+  return out;
+}
+
+std::vector<std::string> applyMigrations(sqlite3* db, const std::string& where) {
+  std::vector<std::string> applied;
+  {
+    Transaction tx(db);
+    bool hasTable = false;
+    {
+      Stmt s(db, "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='schema_migrations'");
+      hasTable = s.step() && s.i64(0) > 0;
+    }
+    if (!hasTable) {
+      int legacy = 0;
+      {
+        Stmt s(db, "PRAGMA user_version");
+        if (s.step()) legacy = static_cast<int>(s.i64(0));
+      }
+      if (legacy > kLegacyCount)
+        throw DbError("database '" + where + "' has schema version " + std::to_string(legacy) +
+                      ", newer than this labd (" + std::to_string(kLegacyCount) + ")");
+      ensureTable(db);
+      Stmt ins(db, "INSERT INTO schema_migrations (name, applied_at) VALUES (?, ?)");
+      for (int i = 0; i < legacy; ++i) {
+        ins.bind(1, kMigrations[static_cast<std::size_t>(i)].name).bind(2, isoNow());
+        ins.run();
+      }
+    }
+    tx.commit();
+  }
+  const auto done = appliedMigrations(db);
+  std::set<std::string> known;
+  for (const auto& m : kMigrations) known.insert(m.name);
+  for (const auto& name : done)
+    if (!known.count(name))
+      throw DbError("database '" + where + "' has migration '" + name +
+                    "', which this labd does not know (the database was written by a newer labd)");
+  const std::set<std::string> doneSet(done.begin(), done.end());
+  for (const auto& m : kMigrations) {
+    if (doneSet.count(m.name)) continue;
+    Transaction tx(db);
+    if (m.sql && *m.sql) exec(db, m.sql);
+    if (m.code) m.code(db);
+    Stmt ins(db, "INSERT INTO schema_migrations (name, applied_at) VALUES (?, ?)");
+    ins.bind(1, m.name).bind(2, isoNow());
+    ins.run();
+    // Kept for tools that read the version number: the count of applied migrations.
+    exec(db, ("PRAGMA user_version = " + std::to_string(done.size() + applied.size() + 1)).c_str());
+    tx.commit();
+    applied.emplace_back(m.name);
+  }
+  return applied;
+}
+
+}  // namespace rl::db

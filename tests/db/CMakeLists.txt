@@ -1,0 +1,3 @@
+# The database library on its own: schema migrations, stores.
+file(GLOB ROBUSTLAB_DB_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+robustlab_test(test_db SOURCES ${ROBUSTLAB_DB_TESTS} LIBS robustlab_db)
