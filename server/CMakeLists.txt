@@ -2,9 +2,20 @@ find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(Threads REQUIRED)
 find_package(CLI11 CONFIG QUIET)
 
+# The API is a route table (src/routes.cpp) over handlers grouped by area
+# (src/handlers_<area>.cpp); api.cpp routes and guards, http_server.cpp is the transport.
 add_library(robustlab_server
   src/frames.cpp
   src/run_manager.cpp
+  src/permissions.cpp
+  src/routes.cpp
+  src/handler_util.cpp
+  src/handlers_catalogue.cpp
+  src/handlers_runs.cpp
+  src/handlers_series.cpp
+  src/handlers_reports.cpp
+  src/handlers_hardware.cpp
+  src/handlers_static.cpp
   src/api.cpp
   src/report.cpp
   src/http_server.cpp

@@ -15,6 +15,7 @@
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/http_server.hpp"
+#include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
@@ -44,7 +45,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--hardware", hardwarePort, "serial port of the arm (or an emulator's link); enables hardware runs");
   app.add_option("--arm-config", armConfig, "arm configuration (JSON) for --hardware")->capture_default_str();
+  bool printRoutes = false;
+  app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
+  if (printRoutes) {
+    std::cout << server::routesMarkdown();
+    return 0;
+  }
   opt.idleTimeout = std::chrono::seconds(idleSeconds);
 
   try {

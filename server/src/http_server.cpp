@@ -6,6 +6,8 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <deque>
 #include <iostream>
 #include <thread>
@@ -172,7 +174,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     auto req = parser_->release();
     if (websocket::is_upgrade(req)) return upgrade(std::move(req));
-    Request r{std::string(req.method_string()), std::string(req.target()), std::move(req.body())};
+    Request r;
+    r.method = std::string(req.method_string());
+    r.target = std::string(req.target());
+    r.body = std::move(req.body());
+    for (const auto& field : req) {
+      std::string name(field.name_string());
+      std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
+      r.headers[name] = std::string(field.value());
+    }
+    beast::error_code peerEc;
+    const auto peer = stream_.socket().remote_endpoint(peerEc);
+    if (!peerEc) r.remote = peer.address().to_string();
     const bool head = req.method() == http::verb::head;
     if (head) r.method = "GET";
     Response res = api_.handle(r);

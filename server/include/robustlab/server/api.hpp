@@ -1,16 +1,19 @@
 // The JSON API and static files of labd (docs/api.md), independent of the
-// transport: a request in, a response out, never an exception.
+// transport: a request in, a response out, never an exception. Endpoints are
+// rows of the route table (routes.hpp); their handlers live in
+// server/src/handlers_<area>.cpp.
 #pragma once
 
 #include "robustlab/db/database.hpp"
 #include "robustlab/lab/scenario.hpp"
+#include "robustlab/server/http_types.hpp"
+#include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
 
 #include <filesystem>
-#include <map>
+#include <functional>
 #include <optional>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace rl::hw {
@@ -19,28 +22,22 @@ class HardwareBackend;
 
 namespace rl::server {
 
-struct Request {
-  std::string method;  // "GET", "POST", …
-  std::string target;  // path and query
-  std::string body;
+// What the handlers work with.
+struct ApiServices {
+  const lab::ScenarioLibrary& lib;
+  RunManager& runs;
+  db::Database& db;
+  std::filesystem::path webDir;
+  hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
 };
 
-struct Response {
-  int status = 200;
-  std::string contentType = "application/json";
-  std::string body;
-  std::vector<std::pair<std::string, std::string>> headers;
-};
-
-using Query = std::map<std::string, std::string>;
-
-// Splits "/a/b?x=1&y=2" into its decoded path and query; nullopt on bad escapes.
-std::optional<std::pair<std::string, Query>> splitTarget(const std::string& target);
+// Decides whether a matched request may go on: nullopt lets it through, a
+// response refuses it (401, 403, …). Runs after routing, before the handler.
+using Guard = std::function<std::optional<Response>(ApiServices&, RouteContext&)>;
 
 class Api {
  public:
-  // `hardware`: the arm of `labd --hardware` (null: simulation only); it must
-  // outlive the RunManager's runs.
+  // `hardware` must outlive the RunManager's runs.
   Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
       hw::HardwareBackend* hardware = nullptr);
 
@@ -49,17 +46,15 @@ class Api {
   // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
   std::optional<long long> streamTarget(const std::string& target);
 
+  // Replaces the guard (default: everything allowed, the single-user mode).
+  void setGuard(Guard guard) { guard_ = std::move(guard); }
+  ApiServices& services() { return s_; }
+
  private:
   Response route(const Request& request, const std::string& path, const Query& query);
-  Response staticFile(const std::string& path);
-  Response hardwareRoute(const std::string& method, const std::vector<std::string>& parts);
-  RunHooks hardwareHooks(const lab::Experiment& experiment);
 
-  const lab::ScenarioLibrary& lib_;
-  RunManager& runs_;
-  db::Database& db_;
-  std::filesystem::path webDir_;
-  hw::HardwareBackend* hw_;
+  ApiServices s_;
+  Guard guard_;
 };
 
 Response errorResponse(int status, const std::string& code, const std::string& detail,

@@ -1,0 +1,42 @@
+// The handlers of the route table (server/src/routes.cpp), one file per area.
+#pragma once
+
+#include "robustlab/server/api.hpp"
+
+namespace rl::server {
+
+// handlers_catalogue.cpp
+Response getHealth(ApiServices& svc, RouteContext& ctx);
+Response getScenarios(ApiServices& svc, RouteContext& ctx);
+Response getControllers(ApiServices& svc, RouteContext& ctx);
+Response postConditions(ApiServices& svc, RouteContext& ctx);
+
+// handlers_runs.cpp
+Response postRun(ApiServices& svc, RouteContext& ctx);
+Response listRuns(ApiServices& svc, RouteContext& ctx);
+Response getRun(ApiServices& svc, RouteContext& ctx);
+Response deleteRun(ApiServices& svc, RouteContext& ctx);
+Response patchRunParams(ApiServices& svc, RouteContext& ctx);
+Response postRunStop(ApiServices& svc, RouteContext& ctx);
+Response postRunConditions(ApiServices& svc, RouteContext& ctx);
+
+// handlers_series.cpp
+Response getRunSeries(ApiServices& svc, RouteContext& ctx);
+Response getRunCsv(ApiServices& svc, RouteContext& ctx);
+Response getRunJson(ApiServices& svc, RouteContext& ctx);
+Response getCompare(ApiServices& svc, RouteContext& ctx);
+
+// handlers_reports.cpp
+Response getRunReport(ApiServices& svc, RouteContext& ctx);
+Response getCompareReport(ApiServices& svc, RouteContext& ctx);
+
+// handlers_hardware.cpp
+Response getHardware(ApiServices& svc, RouteContext& ctx);
+Response postHardwareEstop(ApiServices& svc, RouteContext& ctx);
+// The hardware lease of a run and its client notifications (POST /api/runs with backend "hardware").
+RunHooks hardwareHooks(ApiServices& svc, const lab::Experiment& experiment);
+
+// handlers_static.cpp
+Response getStaticFile(ApiServices& svc, RouteContext& ctx);
+
+}  // namespace rl::server

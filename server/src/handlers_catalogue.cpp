@@ -1,0 +1,51 @@
+// GET /api/health, /api/scenarios, /api/controllers; POST /api/conditions.
+#include "handler_util.hpp"
+#include "handlers.hpp"
+
+#include "robustlab/controllers/registry.hpp"
+#include "robustlab/lab/output.hpp"
+
+namespace rl::server {
+
+using nlohmann::json;
+
+Response getHealth(ApiServices& svc, RouteContext&) {
+  return jsonResponse(200, {{"status", "ok"}, {"version", "0.1.0"}, {"runs_active", svc.runs.activeCount()}});
+}
+
+Response getScenarios(ApiServices& svc, RouteContext&) {
+  json out = json::array();
+  for (const auto& sc : svc.lib.all()) out.push_back(lab::scenarioSummary(sc));
+  return jsonResponse(200, out);
+}
+
+Response getControllers(ApiServices& svc, RouteContext&) {
+  json out = json::array();
+  for (const auto& e : ctrl::registry()) {
+    json c = lab::controllerJson(e.info);
+    // Signals need a built controller; use the first scenario that lists it.
+    c["signals"] = json::array();
+    for (const auto& sc : svc.lib.all())
+      if (sc.findController(e.info.id)) {
+        try {
+          lab::RunOptions opt;
+          opt.controller = e.info.id;
+          auto ex = lab::buildExperiment(sc, opt);
+          for (const auto& sig : ex.controller->signals())
+            c["signals"].push_back({{"name", sig.name}, {"unit", sig.unit}, {"description", sig.description}});
+        } catch (const std::exception&) {
+        }
+        break;
+      }
+    out.push_back(c);
+  }
+  return jsonResponse(200, out);
+}
+
+Response postConditions(ApiServices& svc, RouteContext& ctx) {
+  const json body = parseBody(ctx.req.body);
+  checkKeys(body, {"scenario", "controller", "params"});
+  return jsonResponse(200, conditionsAnswer(experimentOf(svc.lib, body, {})));
+}
+
+}  // namespace rl::server

@@ -1,0 +1,203 @@
+// POST/GET /api/runs; GET/DELETE /api/runs/{id}; PATCH …/params; POST …/stop and …/conditions.
+#include "handler_util.hpp"
+#include "handlers.hpp"
+
+#include "robustlab/controllers/registry.hpp"
+#include "robustlab/hardware/backend.hpp"
+#include "robustlab/lab/output.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace rl::server {
+
+using nlohmann::json;
+
+Response postRun(ApiServices& svc, RouteContext& ctx) {
+  const json body = parseBody(ctx.req.body);
+  checkKeys(body, {"scenario", "controller", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
+  lab::RunOptions opt;
+  if (body.contains("duration")) {
+    if (!body["duration"].is_number())
+      throw ApiError(400, "wrong_type", std::string("'duration' must be a number (s), got ") + body["duration"].type_name());
+    const double d = body["duration"].get<double>();
+    if (!(d > 0) || d > 3600)
+      throw ApiError(400, "out_of_range", "duration " + lab::formatNumber(d) + " s is out of range; allowed: (0, 3600] s");
+    opt.duration = d;
+  }
+  if (body.contains("seed")) {
+    if (!body["seed"].is_number_unsigned())
+      throw ApiError(400, "wrong_type", "'seed' must be a non-negative integer, got " + body["seed"].dump());
+    opt.seed = body["seed"].get<std::uint64_t>();
+  }
+  if (body.contains("ideal")) {
+    if (!body["ideal"].is_boolean()) throw ApiError(400, "wrong_type", "'ideal' must be true or false");
+    opt.idealPlant = body["ideal"].get<bool>();
+  }
+  db::RunRecord meta;
+  meta.mode = "realtime";
+  if (body.contains("mode")) {
+    const std::vector<std::string> modes = {"realtime", "fast"};
+    if (!body["mode"].is_string() || std::find(modes.begin(), modes.end(), body["mode"].get<std::string>()) == modes.end())
+      throw ApiError(400, "bad_request", "'mode' must be \"realtime\" or \"fast\", got " + body["mode"].dump(), modes);
+    meta.mode = body["mode"].get<std::string>();
+  }
+  meta.speed = 1;
+  if (body.contains("speed")) {
+    if (!body["speed"].is_number())
+      throw ApiError(400, "wrong_type", std::string("'speed' must be a number, got ") + body["speed"].type_name());
+    meta.speed = body["speed"].get<double>();
+    if (!(meta.speed > 0) || meta.speed > 100)
+      throw ApiError(400, "out_of_range", "speed " + lab::formatNumber(meta.speed) + " is out of range; allowed: (0, 100]");
+  }
+  meta.backend = "sim";
+  if (body.contains("backend")) {
+    const std::vector<std::string> backends = {"sim", "hardware"};
+    if (!body["backend"].is_string() ||
+        std::find(backends.begin(), backends.end(), body["backend"].get<std::string>()) == backends.end())
+      throw ApiError(400, "bad_request", "'backend' must be \"sim\" or \"hardware\", got " + body["backend"].dump(),
+                     backends);
+    meta.backend = body["backend"].get<std::string>();
+  }
+  if (meta.backend == "hardware") {
+    ctx.require(Action::start_hardware);
+    if (!svc.hw) throw ApiError(409, "no_hardware", "labd was started without --hardware");
+    if (meta.mode != "realtime")
+      throw ApiError(400, "bad_request", "a hardware run runs in real time; 'mode' \"" + meta.mode +
+                     "\" is not allowed (allowed: \"realtime\")", {"realtime"});
+    if (meta.speed != 1)
+      throw ApiError(400, "out_of_range", "a hardware run runs at wall-clock speed; speed " +
+                     lab::formatNumber(meta.speed) + " is not allowed (allowed: 1)", {"1"});
+  }
+  auto ex = experimentOf(svc.lib, body, opt);
+  meta.scenario = ex.scenario->id;
+  RunHooks hooks;
+  if (meta.backend == "hardware") hooks = hardwareHooks(svc, ex);
+  std::shared_ptr<LiveRun> run;
+  try {
+    run = svc.runs.start(std::move(ex), std::move(meta), std::move(hooks));
+  } catch (const hw::HardwareBusy& e) {
+    throw ApiError(409, "conflict", e.what());
+  } catch (const hw::HardwareError& e) {
+    // The arm failed while the run was being set up (torque on, first reading).
+    throw ApiError(503, "hardware_error", std::string("the hardware did not respond: ") + e.what());
+  }
+  Response r = jsonResponse(201, {{"id", run->meta.id}});
+  r.headers.emplace_back("Location", "/api/runs/" + std::to_string(run->meta.id));
+  return r;
+}
+
+Response listRuns(ApiServices& svc, RouteContext& ctx) {
+  db::RunFilter f;
+  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted"};
+  if (auto it = ctx.query.find("scenario"); it != ctx.query.end()) f.scenario = it->second;
+  if (auto it = ctx.query.find("controller"); it != ctx.query.end()) f.controller = it->second;
+  if (auto it = ctx.query.find("status"); it != ctx.query.end() && !it->second.empty()) {
+    if (std::find(statuses.begin(), statuses.end(), it->second) == statuses.end())
+      throw ApiError(400, "bad_request", "unknown status '" + it->second + "'; allowed: " + join(statuses), statuses);
+    f.status = it->second;
+  }
+  f.limit = static_cast<int>(intParam(ctx.query, "limit", 50, 1, 500));
+  f.offset = static_cast<int>(intParam(ctx.query, "offset", 0, 0, 1'000'000'000));
+  long long total = 0;
+  auto rows = svc.db.listRuns(f, &total);
+  json out = json::array();
+  for (auto& r : rows) {
+    // Live runs: the database row says "running" with t = 0; show where they are.
+    if (auto live = svc.runs.find(r.id)) {
+      if (live->deleteRequested()) continue;
+      const auto snap = live->snapshot(false);
+      if (snap.status == "running" || r.status == "running") r = snap;
+    }
+    out.push_back(summaryJson(r));
+  }
+  return jsonResponse(200, {{"total", total}, {"runs", out}});
+}
+
+Response getRun(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  auto d = runData(svc, id, false);
+  json j = detailJson(d.record);
+  j["stored"] = d.live ? d.live->stored() : true;
+  j["params_now"] = d.live ? d.live->currentParams() : [&] {
+    json p = d.record.params;
+    for (const auto& e : d.record.events) p[e.at("name").get<std::string>()] = e.at("new");
+    return p;
+  }();
+  return jsonResponse(200, j);
+}
+
+Response deleteRun(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  if (!svc.runs.remove(id)) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+  Response r;
+  r.status = 204;
+  r.contentType.clear();
+  return r;
+}
+
+Response patchRunParams(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  auto live = svc.runs.find(id);
+  if (!live || live->deleteRequested() || live->ended() || live->run->status() != lab::RunStatus::running) {
+    if (!live && !svc.db.getRun(id, false)) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+    throw ApiError(409, "not_running", "run " + std::to_string(id) + " has ended; gains can change only while it runs");
+  }
+  const json body = parseBody(ctx.req.body);
+  if (body.empty()) throw ApiError(400, "bad_request", "no parameters given; send {name: value, ...}");
+  const auto values = parseParams(body, "body");
+  const auto& specs = live->run->experiment().controller->info().params;
+  const int dof = live->run->experiment().plant->dof();
+  if (auto err = ctrl::validate(specs, dof, values)) paramError(*err, specs, dof, values);
+  std::vector<std::string> tunable;
+  for (const auto& spec : specs)
+    if (spec.tunable) tunable.push_back(spec.name);
+  for (const auto& [name, v] : values)
+    if (!ctrl::findSpec(specs, name)->tunable)
+      throw ApiError(400, "not_tunable",
+                     "parameter '" + name + "' cannot change during a run (it sizes or initialises the controller); "
+                     "set it when starting the run; tunable: " + join(tunable),
+                     tunable);
+  json applied = json::object();
+  for (const auto& [name, v] : values) {
+    const auto& spec = *ctrl::findSpec(specs, name);
+    const auto full = ctrl::expand(spec, dof, v);
+    if (!live->run->postParamChange(ctrl::indexOf(specs, name), full))
+      throw ApiError(409, "conflict", "too many pending gain changes; retry after the next control step");
+    applied[name] = full;
+  }
+  return jsonResponse(200, {{"applied", applied}});
+}
+
+Response postRunStop(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  if (auto live = svc.runs.find(id); live && !live->deleteRequested()) {
+    live->run->requestStop();
+    // Wait briefly for the loop to see it, so the answer carries the end status.
+    for (int i = 0; i < 200 && !live->ended(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    return jsonResponse(200, {{"status", live->ended() ? live->final().status : std::string("stopping")}});
+  }
+  auto rec = svc.db.getRun(id, false);
+  if (!rec) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+  return jsonResponse(200, {{"status", rec->status}});
+}
+
+Response postRunConditions(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  auto d = runData(svc, id, false);
+  json body = ctx.req.body.empty() ? json::object() : parseBody(ctx.req.body);
+  checkKeys(body, {"params"});
+  json full = {{"scenario", d.record.scenario}, {"controller", d.record.controller}};
+  // The run's current gains, with the request's on top.
+  json p = d.live ? d.live->currentParams() : d.record.params;
+  if (body.contains("params")) {
+    if (!body["params"].is_object()) throw ApiError(400, "wrong_type", "'params' must be an object");
+    for (const auto& [k, v] : body["params"].items()) p[k] = v;
+  }
+  full["params"] = p;
+  auto ex = experimentOf(svc.lib, full, {});
+  return jsonResponse(200, conditionsAnswer(ex));
+}
+
+}  // namespace rl::server

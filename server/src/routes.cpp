@@ -1,0 +1,102 @@
+// THE route table of labd: one row per endpoint. Add an endpoint by adding a
+// row here and its handler in server/src/handlers_<area>.cpp; the router, the
+// guard, the route test and docs/api.md (the block between the route markers,
+// regenerated with `labd --print-routes`) follow from it.
+#include "robustlab/server/routes.hpp"
+
+#include "handlers.hpp"
+
+#include <array>
+#include <sstream>
+
+namespace rl::server {
+
+namespace {
+
+using A = Action;
+using R = Resource;
+
+const std::array kRoutes = {
+    // Catalogue
+    Route{"GET", "/api/health", A::public_, R::none, getHealth, "status, version and the number of active runs"},
+    Route{"GET", "/api/scenarios", A::catalogue, R::none, getScenarios, "the scenario presets"},
+    Route{"GET", "/api/controllers", A::catalogue, R::none, getControllers, "controllers, parameter schemas, signals"},
+    Route{"POST", "/api/conditions", A::catalogue, R::none, postConditions,
+          "stability conditions of a gain set, without running it"},
+    // Runs
+    Route{"POST", "/api/runs", A::start_run, R::none, postRun,
+          "start a run (simulation, or the arm with backend \"hardware\")"},
+    Route{"GET", "/api/runs", A::read_run, R::none, listRuns, "the runs, newest first, filtered"},
+    Route{"GET", "/api/runs/{id}", A::read_run, R::run, getRun, "a run: summary, gains, events, metrics"},
+    Route{"DELETE", "/api/runs/{id}", A::delete_run, R::run, deleteRun, "delete a run (a running run is stopped first)"},
+    Route{"PATCH", "/api/runs/{id}/params", A::control_run, R::run, patchRunParams, "change gains while the run runs"},
+    Route{"POST", "/api/runs/{id}/stop", A::control_run, R::run, postRunStop, "stop a run"},
+    Route{"POST", "/api/runs/{id}/conditions", A::read_run, R::run, postRunConditions,
+          "stability conditions over the run's current gains"},
+    Route{"GET", "/api/runs/{id}/series", A::read_run, R::run, getRunSeries, "samples, by channel and time window"},
+    Route{"GET", "/api/runs/{id}/export.csv", A::read_run, R::run, getRunCsv, "the samples as CSV"},
+    Route{"GET", "/api/runs/{id}/export.json", A::read_run, R::run, getRunJson, "the run and its samples as JSON"},
+    Route{"GET", "/api/runs/{id}/report.html", A::read_run, R::run, getRunReport, "the run's report (HTML)"},
+    Route{"GET", "/api/compare", A::read_run, R::none, getCompare, "several runs on a common time grid"},
+    Route{"GET", "/api/compare/report.html", A::read_run, R::none, getCompareReport, "a comparison report (HTML)"},
+    // Hardware
+    Route{"GET", "/api/hardware", A::read_hardware, R::none, getHardware, "the arm: owner, torque, bus health, events"},
+    Route{"POST", "/api/hardware/estop", A::estop, R::none, postHardwareEstop,
+          "emergency stop: torque off on every servo, the owning run stopped"},
+    // The dashboard (anything outside /api/ and /ws/)
+    Route{"GET", "/{*path}", A::public_, R::none, getStaticFile, "the dashboard's files"},
+};
+
+std::vector<std::string_view> segments(std::string_view p) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < p.size()) {
+    while (i < p.size() && p[i] == '/') ++i;
+    const std::size_t j = p.find('/', i);
+    const std::size_t end = j == std::string_view::npos ? p.size() : j;
+    if (end > i) out.push_back(p.substr(i, end - i));
+    i = end;
+  }
+  return out;
+}
+
+bool matches(const Route& r, const std::string& path, std::map<std::string, std::string>& params) {
+  const auto pat = segments(r.pattern);
+  const auto got = segments(path);
+  for (std::size_t i = 0; i < pat.size(); ++i) {
+    const auto seg = pat[i];
+    if (seg.size() > 3 && seg.substr(0, 2) == "{*") {
+      // The rest of the path; never the API's own prefixes.
+      if (!got.empty() && (got[0] == "api" || got[0] == "ws")) return false;
+      params[std::string(seg.substr(2, seg.size() - 3))] = path;
+      return true;
+    }
+    if (i >= got.size()) return false;
+    if (seg.size() > 2 && seg.front() == '{' && seg.back() == '}') params[std::string(seg.substr(1, seg.size() - 2))] = std::string(got[i]);
+    else if (seg != got[i]) return false;
+  }
+  return got.size() == pat.size();
+}
+
+}  // namespace
+
+std::span<const Route> routes() { return kRoutes; }
+
+std::vector<RouteMatch> matchRoutes(const std::string& path) {
+  std::vector<RouteMatch> out;
+  for (const auto& r : kRoutes) {
+    std::map<std::string, std::string> params;
+    if (matches(r, path, params)) out.push_back({&r, std::move(params)});
+  }
+  return out;
+}
+
+std::string routesMarkdown() {
+  std::ostringstream os;
+  os << "| method | path | permission | what |\n|---|---|---|---|\n";
+  for (const auto& r : kRoutes)
+    os << "| " << r.method << " | `" << r.pattern << "` | `" << actionName(r.action) << "` | " << r.doc << " |\n";
+  return os.str();
+}
+
+}  // namespace rl::server
