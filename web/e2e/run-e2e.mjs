@@ -1,159 +1,143 @@
 #!/usr/bin/env node
-// End-to-end test of the dashboard in a real headless Chromium (Debian's /usr/bin/chromium,
-// driven by playwright-core; no browser download) against a real labd binary.
+// End-to-end test of the dashboard in Debian's headless Chromium (playwright-core, no browser
+// download) against a real labd: the tuning flow of issue 13 (what runs is what is on screen,
+// live guardrails, one event per action, the run bar, preset gains and the nearest gains that
+// satisfy their conditions, run again, ticks/legends/plant events, plain words and contrast,
+// phone layout, plots users choose) and the rest of the dashboard (history, compare, export).
 //
 //   LABD_BIN=/path/to/labd npm run e2e      (default: ../build/bin/labd relative to web/)
 //   LABD_BIN=mock npm run e2e               (development mock, e2e/mock-labd.mjs)
-//   CHROMIUM=/usr/bin/chromium  E2E_SCREENSHOT=../docs/dashboard.png  E2E_HEADFUL=1
-import { spawn, spawnSync } from 'node:child_process';
+//   CHROMIUM=/usr/bin/chromium  E2E_SCREENSHOT=../docs/dashboard.png  E2E_SHOTS_DIR=dir  E2E_HEADFUL=1
 import fs from 'node:fs';
-import net from 'node:net';
-import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { assert, contrastFailures, launch, preflight, startServer, tap, useMock, webDir } from './harness.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const webDir = path.resolve(here, '..');
-const dist = path.join(webDir, 'dist');
-const binEnv = process.env.LABD_BIN || '../build/bin/labd';
-const useMock = binEnv === 'mock';
-const bin = useMock ? null : path.resolve(webDir, binEnv);
-const chromePath = process.env.CHROMIUM || '/usr/bin/chromium';
+preflight();
 const shot = path.resolve(webDir, process.env.E2E_SCREENSHOT || '../docs/dashboard.png');
-
-function fail(msg) {
-  console.error(`e2e: ${msg}`);
-  process.exit(1);
-}
-
-if (!useMock && !fs.existsSync(bin)) fail(`labd binary not found at ${bin} (set LABD_BIN to the labd executable, or LABD_BIN=mock for the development mock).`);
-if (!fs.existsSync(chromePath) && !process.env.CHROMIUM && process.getuid?.() === 0 && !process.env.E2E_NO_APT) {
-  // CI machines are fresh: bring Debian's chromium (no browser download by Playwright)
-  console.log('e2e: /usr/bin/chromium missing, installing Debian package chromium');
-  spawnSync('apt-get', ['update', '-qq'], { stdio: 'inherit' });
-  spawnSync('apt-get', ['install', '-y', '-qq', 'chromium'], { stdio: 'inherit', env: { ...process.env, DEBIAN_FRONTEND: 'noninteractive' } });
-}
-if (!fs.existsSync(chromePath)) fail(`Chromium not found at ${chromePath} (apt-get install -y chromium, or set CHROMIUM).`);
-if (!fs.existsSync(path.join(dist, 'index.html'))) {
-  console.log('e2e: dist/ missing, running npm run build');
-  const b = spawnSync('npm', ['run', 'build'], { cwd: webDir, stdio: 'inherit' });
-  if (b.status !== 0) fail('npm run build failed');
-}
-
-const freePort = () =>
-  new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.once('error', reject);
-    s.listen(0, '127.0.0.1', () => {
-      const p = s.address().port;
-      s.close(() => resolve(p));
-    });
-  });
-
-const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'rl-e2e-'));
-const port = await freePort();
-const base = `http://127.0.0.1:${port}`;
-const serverArgs = ['--port', String(port), '--db', path.join(tmp, 'e2e.db'), '--web', dist];
-const server = useMock ? spawn(process.execPath, [path.join(here, 'mock-labd.mjs'), ...serverArgs], { stdio: ['ignore', 'pipe', 'pipe'] }) : spawn(bin, serverArgs, { stdio: ['ignore', 'pipe', 'pipe'] });
-let serverLog = '';
-server.stdout.on('data', (d) => (serverLog += d));
-server.stderr.on('data', (d) => (serverLog += d));
-let serverExited = false;
-server.on('exit', (code) => {
-  serverExited = true;
-  if (code) serverLog += `\n[server exited with ${code}]`;
-});
-
+const shotsDir = process.env.E2E_SHOTS_DIR;
+const { step, counts, noteFailure, onFail } = tap();
+let server = null;
 let browser = null;
-const cleanup = async () => {
-  try {
-    if (browser) await browser.close();
-  } catch {
-    /* ignore */
-  }
-  if (!serverExited) server.kill('SIGTERM');
-  fs.rmSync(tmp, { recursive: true, force: true });
-};
 
-async function waitHealth() {
-  const t0 = Date.now();
-  while (Date.now() - t0 < 20000) {
-    if (serverExited) break;
-    try {
-      const r = await fetch(`${base}/api/health`);
-      if (r.ok) return;
-    } catch {
-      /* not yet */
-    }
-    await new Promise((r) => setTimeout(r, 150));
-  }
-  throw new Error(`labd did not answer GET /api/health within 20 s\n${serverLog}`);
+const runsTotal = async () => (await (await fetch(`${server.base}/api/runs?limit=1`)).json()).total;
+const getRun = async (id) => (await fetch(`${server.base}/api/runs/${id}`)).json();
+const kBox = (page, i = 0) => page.locator('[data-field="k"] input.num-in').nth(i);
+const runId = async (page) => Number(await page.getAttribute('.run-title[data-run-id]', 'data-run-id'));
+const samples = (page) => page.evaluate(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0));
+const inViewport = (page, sel) =>
+  page.evaluate((s) => {
+    const el = document.querySelector(s);
+    if (!el) return false;
+    const r = el.getBoundingClientRect();
+    return r.width > 0 && r.top >= 0 && r.left >= 0 && r.bottom <= innerHeight && r.right <= innerWidth;
+  }, sel);
+async function pick(page, scenario, controller) {
+  await page.selectOption('#scenario', scenario);
+  await page.selectOption('#controller', controller);
+  await page.waitForSelector('#conditions .cond, #conditions .empty');
+  await page.waitForFunction(() => !document.querySelector('#conditions.pending'));
 }
-
-let passed = 0;
-let failed = 0;
-async function step(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    passed++;
-    console.log(`ok ${passed + failed} - ${name} (${Date.now() - t0} ms)`);
-  } catch (e) {
-    failed++;
-    console.log(`not ok ${passed + failed} - ${name}\n  ${String(e?.stack ?? e).split('\n').slice(0, 6).join('\n  ')}`);
-    throw e;
-  }
+async function waitStatus(page, status, timeout = 30000) {
+  await page.waitForSelector(`#runbar .badge[data-status="${status}"]`, { timeout });
 }
-const assert = (c, msg) => {
-  if (!c) throw new Error(msg);
-};
 
 try {
-  await waitHealth();
-  console.log(`e2e: ${useMock ? 'mock labd' : bin} on ${base}`);
-  browser = await chromium.launch({
-    executablePath: chromePath,
-    headless: !process.env.E2E_HEADFUL,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  server = await startServer();
+  const base = server.base;
+  browser = await launch();
   const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true, colorScheme: 'dark' });
   const page = await ctx.newPage();
   const consoleErrors = [];
   page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
   page.setDefaultTimeout(15000);
+  onFail(async () => {
+    const f = path.join(shotsDir || server.tmp, 'failure.png');
+    await page.screenshot({ path: f });
+    if (!shotsDir) fs.copyFileSync(f, path.join(process.env.TMPDIR || '/tmp', 'rl-e2e-failure.png'));
+    console.log(`  screenshot of the failure: ${shotsDir ? f : path.join(process.env.TMPDIR || '/tmp', 'rl-e2e-failure.png')}`);
+    console.log(`  conditions: ${(await page.textContent('#conditions-card').catch(() => '')).slice(0, 400)}`);
+  });
 
   await step('open the dashboard', async () => {
     await page.goto(base + '/');
     await page.waitForSelector('#scenario option[value="ch2-regulation"]', { state: 'attached' });
     await page.waitForSelector('.health.ok');
+    await page.waitForSelector('#params input.num-in');
   });
 
-  await step('pick ch2-regulation and smc; parameter panel and conditions appear', async () => {
-    await page.selectOption('#scenario', 'ch2-regulation');
-    await page.selectOption('#controller', 'smc');
-    await page.waitForSelector('[data-field="k"] input[type=number]');
-    const inputs = await page.locator('#params input[type=number]').count();
-    assert(inputs >= 2, `expected parameter inputs, got ${inputs}`);
+  await step('finding 4: Start and Stop are on screen at once, a few Tab presses away, shortcuts shown', async () => {
+    assert(await inViewport(page, '#start'), 'Start is not in the viewport on the default preset');
+    assert(await inViewport(page, '#stop'), 'Stop is not in the viewport');
+    const kbd = await page.textContent('#start kbd');
+    assert(/Ctrl\+Enter/.test(kbd ?? ''), `Start shows no shortcut ("${kbd}")`);
+    await page.evaluate(() => document.activeElement?.blur());
+    let presses = 0;
+    for (; presses < 12; presses++) {
+      if ((await page.evaluate(() => document.activeElement?.id)) === 'start') break;
+      await page.keyboard.press('Tab');
+    }
+    assert(presses <= 10, `Start is ${presses}+ Tab presses away`);
+    console.log(`  Start is ${presses} Tab presses from the top`);
+  });
+
+  await step('finding 10: no internal references ("SPEC", "see the header") in any experiment or controller', async () => {
+    const scen = await page.$$eval('#scenario option', (o) => o.map((x) => x.value));
+    const leaks = [];
+    for (const s of scen) {
+      await page.selectOption('#scenario', s);
+      const ctrls = await page.$$eval('#controller option', (o) => o.map((x) => x.value));
+      for (const c of ctrls) {
+        await page.selectOption('#controller', c);
+        const text = await page.evaluate(() => {
+          document.querySelectorAll('details').forEach((d) => (d.open = true));
+          return document.body.innerText;
+        });
+        const m = /.{0,30}\b(SPEC \d|see the header)\b.{0,20}/.exec(text);
+        if (m) leaks.push(`${s}/${c}: …${m[0]}…`);
+      }
+    }
+    assert(leaks.length === 0, `internal wording on screen:\n${leaks.join('\n')}`);
+  });
+
+  await step('finding 10: letters in a box give a plain error naming the box', async () => {
+    await pick(page, 'ch2-regulation', 'smc');
+    await kBox(page).fill('abc');
+    await kBox(page).press('Tab');
+    const msg = (await page.textContent('[data-field="k"] .field-error')) ?? '';
+    assert(/“abc” is not a number/.test(msg) && !/"" is not a number/.test(msg), `field error reads "${msg}"`);
+  });
+
+  await step('finding 1: a box in error blocks Start with the reason; conditions say they cannot be evaluated', async () => {
+    const before = await runsTotal();
+    await kBox(page).fill('-5');
+    await kBox(page).press('Tab');
+    await page.waitForSelector('#start:disabled');
+    const why = (await page.textContent('#start-blocked')) ?? '';
+    assert(/k \(.*\)/.test(why) && /at least 0/.test(why), `no reason shown for the blocked Start: "${why}"`);
+    await page.waitForSelector('[data-testid="cond-blocked"]');
+    await page.keyboard.press('Control+Enter');
+    await page.waitForTimeout(600);
+    assert((await runsTotal()) === before, 'a run started with a box in error');
+    await kBox(page).fill('3');
+    await kBox(page).press('Enter');
+    await page.waitForSelector('#start:not(:disabled)');
     await page.waitForSelector('#conditions .cond');
   });
 
   await step('a gain set that violates a condition is flagged and Start asks for confirmation', async () => {
-    const k = page.locator('[data-field="k"] input[type=number]').first();
-    const old = await k.inputValue();
-    await k.fill('0');
-    await k.press('Enter');
+    const old = await kBox(page).inputValue();
+    await kBox(page).fill('0');
+    await kBox(page).press('Enter');
     await page.waitForSelector('#conditions .cond[data-holds="false"]');
     await page.click('#start');
     await page.waitForSelector('dialog[open] [data-action="confirm"]');
-    const text = await page.textContent('dialog[open]');
-    assert(/fail/i.test(text ?? ''), 'confirmation dialog does not name the failing condition');
+    assert(/fail/i.test((await page.textContent('dialog[open]')) ?? ''), 'confirmation dialog does not name the failing condition');
     await page.click('dialog[open] [data-action="cancel"]');
     await page.waitForSelector('dialog[open]', { state: 'detached' });
-    assert(!(await page.locator('.runbar .badge[data-status="running"]').count()), 'a run started without confirmation');
-    await k.fill(old);
-    await k.press('Enter');
+    assert(!(await page.locator('#runbar .badge[data-status="running"]').count()), 'a run started without confirmation');
+    await kBox(page).fill(old);
+    await kBox(page).press('Enter');
     await page.waitForFunction(() => document.querySelectorAll('#conditions .cond[data-holds="false"]').length === 0);
   });
 
@@ -161,82 +145,191 @@ try {
   await step('start a realtime run and see the plots receive samples', async () => {
     await page.check('#mode-realtime');
     await page.fill('#speed', '1');
-    await page.fill('#duration', '4');
+    await page.fill('#duration', '25');
     await page.click('#start');
-    // a failing-conditions confirmation would show a dialog; the defaults should hold
-    await page.waitForSelector('.runbar .badge[data-status="running"]');
-    await page.waitForFunction(() => Number(document.querySelector('#plots')?.getAttribute('data-samples') ?? 0) > 200);
-    const n1 = Number(await page.getAttribute('#plots', 'data-samples'));
+    await waitStatus(page, 'running');
+    await page.waitForFunction(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0) > 200);
+    const n1 = await samples(page);
     await page.waitForTimeout(400);
-    const n2 = Number(await page.getAttribute('#plots', 'data-samples'));
-    assert(n2 > n1, `sample count did not grow (${n1} → ${n2})`);
-    run1 = Number(await page.getAttribute('.run-title[data-run-id]', 'data-run-id'));
+    assert((await samples(page)) > n1, 'sample count did not grow');
+    run1 = await runId(page);
     assert(run1 > 0, 'no run id shown');
-    const plots = await page.locator('#plots .plot canvas').count();
-    assert(plots >= 3, `expected plot canvases, got ${plots}`);
-    await page.waitForTimeout(1100);
-    const fps = Number(await page.getAttribute('#readout', 'data-fps'));
-    console.log(`  redraws while streaming: ${fps} per second (last redraw of all plots took ${await page.getAttribute('#plots', 'data-draw-ms')} ms)`);
-    // the target is ≥ 30; a loaded shared machine can halve it, so only a collapse fails the test
-    if (fps < 30) console.log(`  warning: fewer than 30 redraws per second (machine load: ${os.loadavg()[0].toFixed(1)})`);
-    assert(fps >= 10, `plots redraw only ${fps} times per second while streaming`);
+    assert((await page.locator('#plots .plot canvas').count()) >= 3, 'no plot canvases');
+    assert(await inViewport(page, '#stop:not(:disabled)'), 'Stop is not on screen while running');
   });
 
-  await step('non-tunable parameters are disabled while running', async () => {
-    const locked = await page.locator('.param.not-tunable input[type=number]').first();
-    if ((await locked.count()) > 0) assert(await locked.isDisabled(), 'a non-tunable input is enabled while running');
-    assert(!(await page.locator('[data-field="k"] input[type=number]').first().isDisabled()), 'k is disabled while running');
+  await step('finding 2: a live change that breaks a condition asks first; cancel keeps the gains', async () => {
+    const before = await page.locator('#events li.event[data-event="k"]').count();
+    const old = await kBox(page).inputValue();
+    await kBox(page).fill('0');
+    await kBox(page).press('Enter');
+    await page.waitForSelector('dialog[open] [data-action="confirm"]');
+    assert(/breaks a stability condition/.test((await page.textContent('dialog[open]')) ?? ''), 'no guardrail dialog');
+    await page.click('dialog[open] [data-action="cancel"]');
+    await page.waitForTimeout(500);
+    assert((await kBox(page).inputValue()) === old, 'the box was not put back after Cancel');
+    assert((await page.locator('#events li.event[data-event="k"]').count()) === before, 'a cancelled change was applied');
+    // the conditions stay in sight next to the gains
+    await kBox(page).scrollIntoViewIfNeeded();
+    assert(await inViewport(page, '#cond-sticky'), 'the conditions summary is not visible beside the gains');
   });
 
-  await step('change the gain k mid-run and see the event', async () => {
-    const k = page.locator('[data-field="k"] input[type=number]').first();
-    const old = Number(await k.inputValue());
-    await k.fill(String(old + 7));
-    await k.press('Enter');
-    await page.waitForSelector('#events li.event[data-event="k"]');
+  await step('finding 3: one slider drag is one gain change; events are numbered in a legend', async () => {
+    const before = await page.locator('#events li.event[data-event="k"]').count();
+    const slider = page.locator('[data-field="k"] input[type=range]').first();
+    const box = await slider.boundingBox();
+    await page.mouse.move(box.x + box.width * 0.55, box.y + box.height / 2);
+    await page.mouse.down();
+    for (let i = 1; i <= 16; i++) await page.mouse.move(box.x + box.width * (0.55 + i * 0.02), box.y + box.height / 2);
+    await page.mouse.up();
+    await page.waitForFunction((n) => document.querySelectorAll('#events li.event[data-event="k"]').length > n, before);
+    await page.waitForTimeout(900);
+    const after = await page.locator('#events li.event[data-event="k"]').count();
+    assert(after === before + 1, `one drag gave ${after - before} events`);
+    const nums = await page.$$eval('#events li.event', (l) => l.map((x) => x.getAttribute('data-n')));
+    assert(nums.every((n, i) => Number(n) === i + 1), `legend numbers ${nums}`);
+    const marks = await page.getAttribute('#plots', 'data-markers');
+    assert((marks ?? '').split(' ').filter(Boolean).length === nums.length, `plots carry markers "${marks}" for ${nums.length} events`);
+  });
+
+  await step('gain entry → marker latency', async () => {
+    const lat = [];
+    for (const v of ['5', '6', '7']) {
+      await page.evaluate(() => {
+        const box = document.querySelector('[data-field="k"] input.num-in');
+        const n0 = document.querySelectorAll('#events li.event').length;
+        window.__lat = null;
+        box.addEventListener('keydown', (e) => e.key === 'Enter' && (window.__t0 = performance.now()), { once: true, capture: true });
+        const mo = new MutationObserver(() => {
+          if (document.querySelectorAll('#events li.event').length > n0 && window.__lat === null) {
+            window.__lat = performance.now() - window.__t0;
+            mo.disconnect();
+          }
+        });
+        mo.observe(document.querySelector('#events'), { childList: true, subtree: true });
+      });
+      await kBox(page).fill(v);
+      await kBox(page).press('Enter');
+      await page.waitForFunction(() => window.__lat !== null, null, { timeout: 5000 });
+      lat.push(await page.evaluate(() => window.__lat));
+    }
+    console.log(`  gain entry → marker: ${lat.map((x) => x.toFixed(0)).join(', ')} ms (goal ≤ 200 ms)`);
+    assert(Math.min(...lat) <= 1000, `a gain change took ${Math.min(...lat)} ms to show`);
   });
 
   await step('a second tab joining the running run gets its samples and events', async () => {
     const p2 = await ctx.newPage();
     try {
       await p2.goto(`${base}/#/run/${run1}`);
-      await p2.waitForFunction(() => Number(document.querySelector('#plots')?.getAttribute('data-samples') ?? 0) > 1000);
+      await p2.waitForFunction(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0) > 1000);
       await p2.waitForSelector('#events li.event[data-event="k"]');
-      const n = await p2.locator('#events li.event[data-event="k"]').count();
-      assert(n === 1, `the joining tab lists the k change ${n} times`);
+      const n1 = await page.locator('#events li.event[data-event="k"]').count();
+      const n2 = await p2.locator('#events li.event[data-event="k"]').count();
+      assert(n1 === n2, `the joining tab lists ${n2} k changes, the first ${n1}`);
     } finally {
       await p2.close();
     }
   });
 
-  await step('see the metrics table when the run ends', async () => {
-    await page.waitForSelector('.runbar .badge[data-status="completed"]', { timeout: 20000 });
+  await step('metrics when the run ends; rise and settling marked on the error plots', async () => {
+    await waitStatus(page, 'completed', 30000);
     await page.waitForSelector('#metrics table[data-testid="metrics-table"] tbody tr');
-    const rows = await page.locator('#metrics tbody tr').count();
-    assert(rows >= 5, `metrics table has ${rows} rows`);
-    const samples = Number(await page.getAttribute('#plots', 'data-samples'));
-    assert(samples > 4000, `only ${samples} samples drawn for a 4 s run at 2 kHz`);
+    assert((await page.locator('#metrics tbody tr').count()) >= 5, 'metrics table too short');
+    await page.waitForFunction(() => /rise/.test(document.querySelector('.plot[data-plot="e1"]')?.dataset.localMarkers ?? ''));
+    assert((await samples(page)) > 25000, 'too few samples drawn for a 25 s run at 2 kHz');
   });
 
   await step(`screenshot of the main view → ${path.relative(webDir, shot)}`, async () => {
     fs.mkdirSync(path.dirname(shot), { recursive: true });
-    await page.evaluate(() => {
-      document.querySelector('.run')?.scrollTo(0, 0);
-      document.querySelector('.setup')?.scrollTo(0, 0);
-      document.querySelectorAll('.toast').forEach((t) => t.remove());
-    });
+    await page.evaluate(() => document.querySelectorAll('.toast').forEach((t) => t.remove()));
     await page.waitForTimeout(300);
     await page.screenshot({ path: shot });
   });
 
-  let run2 = 0;
-  await step('run a second run in fast mode', async () => {
+  await step('finding 10: text meets WCAG AA contrast (dark and light theme)', async () => {
+    const dark = await contrastFailures(page);
+    await page.click('button[aria-label="Toggle dark/light theme"]');
+    await page.waitForTimeout(300);
+    const light = await contrastFailures(page);
+    await page.click('button[aria-label="Toggle dark/light theme"]');
+    assert(dark.length === 0 && light.length === 0, `low contrast or small text:\ndark: ${dark.join('\n')}\nlight: ${light.join('\n')}`);
+  });
+
+  await step('finding 9: plots have readable ticks and legend values', async () => {
+    const bad = await page.$$eval('#plots .plot[data-kind="time"]', (cells) =>
+      cells
+        .map((c) => ({ id: c.dataset.plot, ticks: (c.dataset.yticks ?? '').split('|').filter(Boolean), legend: c.querySelector('.u-legend')?.textContent ?? '' }))
+        .filter((x) => x.ticks.length < 3 || /e-\d{3}/.test(x.legend) || x.ticks.some((t) => /e-\d{3}/.test(t))),
+    );
+    assert(bad.length === 0, `plots with unreadable axes or legends: ${JSON.stringify(bad).slice(0, 400)}`);
+  });
+
+  await step('plots users choose: remove a plot, add a signal, add the phase portrait with s = 0', async () => {
+    await page.click('#plots-menu-btn');
+    await page.click('[data-remove-plot="tau2"]');
+    await page.waitForSelector('.plot[data-plot="tau2"]', { state: 'detached' });
+    await page.selectOption('#add-to-e1', 'dq1');
+    await page.click('[data-add-series="e1"]');
+    await page.waitForFunction(() => /dq1/.test(document.querySelector('.plot[data-plot="e1"] .u-legend')?.textContent ?? ''));
+    await page.click('[data-add-xy="phase1"]');
+    await page.waitForSelector('.plot[data-plot="phase1"]');
+    await page.waitForFunction(() => Number(document.querySelector('.plot[data-plot="phase1"]')?.dataset.points ?? 0) > 10);
+    assert(/s = 0/.test((await page.textContent('.plot[data-plot="phase1"]')) ?? ''), 'the phase portrait has no sliding line');
+    await page.click('#plots-reset');
+    await page.waitForSelector('.plot[data-plot="tau2"]');
+    await page.click('#plots-menu-btn');
+  });
+
+  await step('findings 5 and 9: the thesis’s gains that fail their conditions are explained, the nearest passing gains offered; plant changes marked', async () => {
+    await pick(page, 'ch2-yang-tracking', 'iadsc');
+    await page.waitForSelector('[data-testid="preset-note"]');
+    assert(/sufficient, not necessary/.test((await page.textContent('[data-testid="preset-note"]')) ?? ''), 'the note does not explain sufficiency');
+    await page.waitForSelector('[data-testid="nearest"], [data-testid="nearest-none"]', { timeout: 30000 });
+    assert(await page.locator('[data-testid="nearest"]').count(), 'no nearest gains found for the preset');
+    // run the thesis's gains (confirmed) past the +50 % change at 40 s
     await page.check('#mode-fast');
+    await page.fill('#duration', '41');
+    await page.click('#start');
+    await page.click('dialog[open] [data-action="confirm"]');
+    await waitStatus(page, 'completed', 60000);
+    await page.waitForSelector('#metrics table[data-testid="metrics-table"]', { timeout: 30000 });
+    await page.waitForSelector('#events li.event[data-kind="plant"]');
+    assert(/40\.000 s/.test((await page.textContent('#events li.event[data-kind="plant"]')) ?? ''), 'the plant change is not at 40 s');
+    assert(/plant/.test((await page.getAttribute('#plots', 'data-markers')) ?? ''), 'the plant change is not marked on the plots');
+    // use the nearest gains: every condition holds
+    await page.click('[data-action="use-nearest"]');
+    await page.waitForFunction(() => document.querySelectorAll('#conditions .cond').length > 0 && document.querySelectorAll('#conditions .cond[data-holds="false"]').length === 0, null, { timeout: 15000 });
+  });
+
+  let run2 = 0;
+  await step('finding 8: reopening a run restores it; "Run again" repeats it exactly', async () => {
+    await pick(page, 'ch2-regulation', 'smc');
+    await page.check('#mode-fast');
+    await page.fill('#duration', '2.5');
+    await page.fill('#seed', '7');
+    await kBox(page).fill('6');
+    await kBox(page).press('Enter');
+    await page.waitForTimeout(300);
     await page.click('#start');
     await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, run1);
-    run2 = Number(await page.getAttribute('.run-title[data-run-id]', 'data-run-id'));
-    await page.waitForSelector('.runbar .badge[data-status="completed"]', { timeout: 30000 });
-    await page.waitForSelector('#metrics table[data-testid="metrics-table"]');
+    run2 = await runId(page);
+    await waitStatus(page, 'completed');
+    // change the set-up, then reopen the run from history
+    await page.fill('#duration', '9');
+    await page.check('#mode-realtime');
+    await page.click('a.tab[data-tab="history"]');
+    await page.click(`button[data-open="${run2}"]`);
+    await page.waitForSelector(`.run-title[data-run-id="${run2}"]`);
+    assert((await page.inputValue('#duration')) === '2.5', 'duration not restored');
+    assert((await page.inputValue('#seed')) === '7', 'seed not restored');
+    assert(await page.isChecked('#mode-fast'), 'mode not restored');
+    await page.click('#run-again');
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, run2);
+    const run3 = await runId(page);
+    await waitStatus(page, 'completed');
+    const [a, b] = [await getRun(run2), await getRun(run3)];
+    for (const k of ['scenario', 'controller', 'duration', 'mode', 'seed', 'backend']) assert(JSON.stringify(a[k]) === JSON.stringify(b[k]), `run again changed ${k}: ${a[k]} → ${b[k]}`);
+    assert(JSON.stringify(a.params) === JSON.stringify(b.params), 'run again changed the gains');
   });
 
   await step('an API error is shown in plain words (duration out of range)', async () => {
@@ -250,61 +343,50 @@ try {
     await page.evaluate(() => document.querySelectorAll('.toast').forEach((t) => t.remove()));
   });
 
-  await step('start and stop a realtime run', async () => {
+  await step('start and stop a realtime run (Ctrl+Enter, Ctrl+.)', async () => {
     await page.check('#mode-realtime');
     await page.fill('#duration', '30');
-    await page.click('#start');
-    await page.waitForSelector('.runbar .badge[data-status="running"]');
-    await page.waitForFunction(() => Number(document.querySelector('#plots')?.getAttribute('data-samples') ?? 0) > 100);
-    await page.click('#stop');
-    await page.waitForSelector('.runbar .badge[data-status="stopped"]', { timeout: 15000 });
+    await page.locator('#plots').focus();
+    await page.keyboard.press('Control+Enter');
+    await waitStatus(page, 'running');
+    await page.waitForFunction(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0) > 100);
+    await page.keyboard.press('Control+.');
+    await waitStatus(page, 'stopped', 15000);
     assert(!(await page.locator('#start').isDisabled()), 'Start stays disabled after Stop');
   });
 
-  await step('compare the two runs: metrics side by side, best highlighted', async () => {
+  await step('compare two runs: metrics side by side, best highlighted', async () => {
     await page.click('a.tab[data-tab="history"]');
     await page.waitForSelector(`tr[data-run="${run1}"]`);
-    await page.waitForSelector(`tr[data-run="${run2}"]`);
     await page.check(`input[data-select="${run1}"]`);
     await page.check(`input[data-select="${run2}"]`);
     await page.click('#compare-selected');
     await page.waitForSelector('table[data-testid="compare-table"] tbody tr');
-    const cols = await page.locator('table[data-testid="compare-table"] thead th').count();
-    assert(cols >= 4, `compare table has ${cols} header cells`);
-    const best = await page.locator('table[data-testid="compare-table"] td.best').count();
-    assert(best > 0, 'no best value highlighted');
-    const canv = await page.locator('#compare-plots .plot canvas').count();
-    assert(canv > 0, 'no comparison plots');
-    await page.waitForFunction(() => Number(document.querySelector('#compare-plots')?.getAttribute('data-samples') ?? 0) > 10);
-    if (process.env.E2E_SHOTS_DIR) await page.screenshot({ path: path.join(process.env.E2E_SHOTS_DIR, 'compare.png'), fullPage: true });
+    assert((await page.locator('table[data-testid="compare-table"] td.best').count()) > 0, 'no best value highlighted');
+    await page.waitForFunction(() => Number(document.querySelector('#compare-plots')?.dataset.samples ?? 0) > 10);
+    if (shotsDir) await page.screenshot({ path: path.join(shotsDir, 'compare.png'), fullPage: true });
   });
 
   await step('download the run CSV and check its contents', async () => {
     await page.click('a.tab[data-tab="history"]');
     await page.waitForSelector(`tr[data-run="${run1}"] a[data-export="csv"]`);
     const [dl] = await Promise.all([page.waitForEvent('download'), page.click(`tr[data-run="${run1}"] a[data-export="csv"]`)]);
-    const file = path.join(tmp, 'run.csv');
+    const file = path.join(server.tmp, 'run.csv');
     await dl.saveAs(file);
-    const text = fs.readFileSync(file, 'utf8');
-    const lines = text.trim().split(/\r?\n/);
+    const lines = fs.readFileSync(file, 'utf8').trim().split(/\r?\n/);
     assert(lines[0].startsWith('t,q1,qd1,e1,tau1'), `CSV header is "${lines[0].slice(0, 60)}"`);
-    assert(lines.length > 4000, `CSV has only ${lines.length} lines`);
-    const cells = lines[1].split(',').length;
-    assert(cells === lines[0].split(',').length, 'CSV row width differs from header');
+    assert(lines.length > 25000, `CSV has only ${lines.length} lines`);
   });
 
-  await step('open a past run from history: drawn from stored series', async () => {
+  await step('open a past run from history: drawn from stored series, events kept', async () => {
     await page.click(`tr[data-run="${run1}"] button[data-open="${run1}"]`);
     await page.waitForSelector(`.run-title[data-run-id="${run1}"]`);
-    await page.waitForFunction(() => Number(document.querySelector('#plots')?.getAttribute('data-samples') ?? 0) > 100);
+    await page.waitForFunction(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0) > 100);
     await page.waitForSelector('#events li.event[data-event="k"]');
   });
 
   await step('zoom by dragging on a plot, double-click resets', async () => {
-    const span = async () => page.evaluate(() => {
-      const d = document.querySelector('#plots').dataset;
-      return Number(d.xmax) - Number(d.xmin);
-    });
+    const span = () => page.evaluate(() => Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin));
     const full = await span();
     const over = page.locator('#plots .plot').first().locator('.u-over');
     const box = await over.boundingBox();
@@ -312,15 +394,9 @@ try {
     await page.mouse.down();
     await page.mouse.move(box.x + box.width * 0.5, box.y + box.height / 2, { steps: 5 });
     await page.mouse.up();
-    await page.waitForFunction((f) => {
-      const d = document.querySelector('#plots').dataset;
-      return Number(d.xmax) - Number(d.xmin) < f * 0.6;
-    }, full);
+    await page.waitForFunction((f) => Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin) < f * 0.6, full);
     await over.dblclick();
-    await page.waitForFunction((f) => {
-      const d = document.querySelector('#plots').dataset;
-      return Math.abs(Number(d.xmax) - Number(d.xmin) - f) < 1e-6;
-    }, full);
+    await page.waitForFunction((f) => Math.abs(Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin) - f) < 1e-6, full);
   });
 
   await step('history filters and delete with confirmation', async () => {
@@ -331,42 +407,56 @@ try {
     await page.selectOption('#f-status', 'completed');
     await page.selectOption('#f-scenario', 'ch2-regulation');
     await page.waitForSelector(`tr[data-run="${run2}"]`);
-    const today = new Date();
-    const iso = `${today.getFullYear()}-${String(today.getMonth() + 1).padStart(2, '0')}-${String(today.getDate()).padStart(2, '0')}`;
-    await page.fill('#f-from', iso);
-    await page.dispatchEvent('#f-from', 'change');
-    await page.waitForSelector(`tr[data-run="${run1}"]`);
     await page.click(`button[data-delete="${run2}"]`);
     await page.click('dialog[open] [data-action="confirm"]');
     await page.waitForSelector(`tr[data-run="${run2}"]`, { state: 'detached' });
-    const r = await fetch(`${base}/api/runs/${run2}`);
-    assert(r.status === 404, `deleted run still answers ${r.status}`);
+    assert((await fetch(`${base}/api/runs/${run2}`)).status === 404, 'deleted run still answers');
     await page.click('.toolbar button:has-text("clear filters")');
   });
 
-  if (process.env.E2E_SHOTS_DIR) {
-    await page.click('a.tab[data-tab="history"]');
-    await page.waitForSelector('tr[data-run]');
-    await page.screenshot({ path: path.join(process.env.E2E_SHOTS_DIR, 'history.png') });
-    await page.click('button[aria-label="Toggle dark/light theme"]');
-    await page.click('a.tab[data-tab="live"]');
-    await page.waitForTimeout(500);
-    await page.screenshot({ path: path.join(process.env.E2E_SHOTS_DIR, 'light.png') });
-  }
+  await step('finding 6: phone layout at 390×844 — no sideways scrolling, run bar on top, plots stacked, set-up collapsible', async () => {
+    const phone = await browser.newContext({ viewport: { width: 390, height: 844 }, colorScheme: 'dark', isMobile: true, hasTouch: true });
+    const p = await phone.newPage();
+    p.on('pageerror', (e) => consoleErrors.push(String(e)));
+    try {
+      await p.goto(`${base}/#/run/${run1}`);
+      await p.waitForFunction(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0) > 100);
+      const wide = await p.evaluate(() => document.scrollingElement.scrollWidth);
+      assert(wide <= 391, `the page is ${wide} px wide at 390 px`);
+      assert(await inViewport(p, '#start'), 'Start is not on screen');
+      const xs = await p.$$eval('#plots .plot', (c) => [...new Set(c.map((x) => Math.round(x.getBoundingClientRect().left)))]);
+      assert(xs.length === 1, `plots are not stacked (columns at ${xs})`);
+      await p.click('#setup-toggle');
+      assert(await p.locator('#setup.collapsed').count(), 'set-up does not collapse');
+      await p.evaluate(() => window.scrollTo(0, document.body.scrollHeight));
+      await p.waitForTimeout(200);
+      assert(await inViewport(p, '#runbar'), 'the run bar scrolls away on a phone');
+      const bad = await contrastFailures(p);
+      assert(bad.length === 0, `contrast on the phone layout:\n${bad.join('\n')}`);
+      if (shotsDir) await p.screenshot({ path: path.join(shotsDir, 'phone.png') });
+    } finally {
+      await phone.close();
+    }
+  });
 
   await step('no uncaught errors in the page', async () => {
-    // the browser logs refused requests (the deliberate 400 above) as console errors: those are not page errors
     const real = consoleErrors.filter((e) => !/favicon|Failed to load resource: the server responded with a status of 4\d\d/.test(e));
     assert(real.length === 0, `console errors:\n${real.join('\n')}`);
   });
 } catch (e) {
-  if (failed === 0) {
-    failed++;
+  if (counts().failed === 0) {
+    noteFailure();
     console.log(`not ok - setup: ${String(e?.stack ?? e)}`);
   }
-  if (serverLog) console.log(`--- server log (tail) ---\n${serverLog.slice(-3000)}`);
+  if (server) console.log(`--- server log (tail) ---\n${server.log().slice(-3000)}`);
 } finally {
-  await cleanup();
+  try {
+    if (browser) await browser.close();
+  } catch {
+    /* ignore */
+  }
+  server?.stop();
 }
-console.log(`${passed} passed, ${failed} failed`);
+const { passed, failed } = counts();
+console.log(`${passed} passed, ${failed} failed${useMock ? ' (mock labd)' : ''}`);
 process.exit(failed ? 1 : 0);

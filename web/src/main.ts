@@ -1,28 +1,12 @@
+// The shell: header with the navigation built from the view table, the hardware strip, and the
+// hash router (app/router.ts).
 import 'uplot/dist/uPlot.min.css';
 import './style.css';
 import { api } from './api';
-import { CompareView } from './ui/compare';
+import { resolve } from './app/router';
+import { makeViews } from './app/views';
 import { h } from './ui/dom';
 import { HardwareBar } from './ui/hardware';
-import { HistoryView } from './ui/history';
-import { LiveView } from './ui/live';
-
-type Route = { view: 'live' | 'history' | 'compare'; id?: number; ids?: number[]; query?: string };
-
-function parseRoute(hash: string): Route {
-  const [path, query = ''] = hash.replace(/^#/, '').split('?');
-  const parts = path.split('/').filter(Boolean);
-  if (parts[0] === 'run' && Number(parts[1]) > 0) return { view: 'live', id: Number(parts[1]) };
-  if (parts[0] === 'history') return { view: 'history', query };
-  if (parts[0] === 'compare') {
-    const ids = (new URLSearchParams(query).get('ids') ?? '')
-      .split(',')
-      .map(Number)
-      .filter((n) => n > 0);
-    return { view: 'compare', ids };
-  }
-  return { view: 'live' };
-}
 
 function initTheme(): () => void {
   const saved = localStorage.getItem('rl-theme');
@@ -37,37 +21,19 @@ function initTheme(): () => void {
 
 async function main(): Promise<void> {
   const toggleTheme = initTheme();
-  const live = new LiveView();
-  const history = new HistoryView();
-  const compare = new CompareView();
-  const tabs = {
-    live: h('a', { href: '#/live', class: 'tab', 'data-tab': 'live' }, 'Live'),
-    history: h('a', { href: '#/history', class: 'tab', 'data-tab': 'history' }, 'History'),
-    compare: h('a', { href: '#/compare', class: 'tab', 'data-tab': 'compare' }, 'Compare'),
-  };
+  const views = makeViews();
+  const tabs = views.table.filter((v) => v.label).map((v) => h('a', { href: `#/${v.id}`, class: 'tab', 'data-tab': v.id }, v.label!));
   const health = h('span', { class: 'health', id: 'health', role: 'status' }, 'connecting…');
   const themeBtn = h('button', { type: 'button', class: 'btn btn-sm', 'aria-label': 'Toggle dark/light theme' }, '◐ theme');
   themeBtn.addEventListener('click', () => {
     toggleTheme();
-    live.onTheme();
-    compare.onTheme();
+    for (const v of views.table) v.onTheme?.();
   });
-  const header = h(
-    'header',
-    { class: 'topbar' },
-    h('span', { class: 'brand' }, h('span', { class: 'logo', 'aria-hidden': 'true' }, '∿'), 'RobustLab'),
-    h('nav', { 'aria-label': 'Views' }, tabs.live, tabs.history, tabs.compare),
-    h('span', { class: 'spacer' }),
-    health,
-    themeBtn,
-  );
+  const header = h('header', { class: 'topbar' }, h('span', { class: 'brand' }, h('span', { class: 'logo', 'aria-hidden': 'true' }, '∿'), 'RobustLab'), h('nav', { 'aria-label': 'Views' }, tabs), h('span', { class: 'spacer' }), health, themeBtn);
   const app = document.getElementById('app')!;
   const hardware = new HardwareBar();
-  hardware.onPresence = (present) => live.setHardwarePresent(present);
-  app.append(header, hardware.el, h('main', { class: 'views' }, live.el, history.el, compare.el));
-
-  history.onOpen = (id) => (location.hash = `#/run/${id}`);
-  history.onCompare = (ids) => (location.hash = `#/compare?ids=${ids.join(',')}`);
+  hardware.onPresence = (present) => views.live.setHardwarePresent(present);
+  app.append(header, hardware.el, h('main', { class: 'views', id: 'main' }, views.table.map((v) => v.el)));
 
   const pollHealth = async () => {
     try {
@@ -82,25 +48,17 @@ async function main(): Promise<void> {
   void pollHealth();
   setInterval(pollHealth, 5000);
 
-  await live.init();
+  for (const v of views.table) await v.init?.();
   hardware.start();
-  history.setOptions(live.scenarioList, live.controllerList);
 
   const route = () => {
-    const r = parseRoute(location.hash);
-    live.el.hidden = r.view !== 'live';
-    history.el.hidden = r.view !== 'history';
-    compare.el.hidden = r.view !== 'compare';
-    for (const [k, t] of Object.entries(tabs)) {
-      if (k === r.view) t.setAttribute('aria-current', 'page');
+    const { view, match } = resolve(views.table, location.hash);
+    for (const v of views.table) v.el.hidden = v !== view;
+    for (const t of tabs) {
+      if (t.dataset.tab === view.id) t.setAttribute('aria-current', 'page');
       else t.removeAttribute('aria-current');
     }
-    if (r.view === 'live' && r.id) void live.open(r.id);
-    if (r.view === 'history') void history.load();
-    if (r.view === 'compare') {
-      history.selectIds(r.ids ?? []);
-      void compare.show(r.ids ?? []);
-    }
+    void view.show(match);
   };
   window.addEventListener('hashchange', route);
   route();

@@ -1,9 +1,8 @@
-// Comparison series (GET /api/compare) → one columnar buffer.
+// Comparison series (GET /api/compare) → columns "t", "<id>:<channel>" (for the data worker).
 import { SampleBuffer } from './samples';
 import type { CompareResult } from './types';
 
-/** Flattens the compare series into one buffer with channels "t", "<id>:<channel>". */
-export function compareBuffer(r: CompareResult): SampleBuffer {
+export function compareColumns(r: CompareResult): { names: string[]; data: number[][] } {
   const t = r.series.t as number[];
   const names = ['t'];
   const data: number[][] = [t];
@@ -12,10 +11,16 @@ export function compareBuffer(r: CompareResult): SampleBuffer {
     if (!s) continue;
     for (const [ch, arr] of Object.entries(s)) {
       names.push(`${run.id}:${ch}`);
-      data.push(arr);
+      data.push(arr.map((v) => (v === null ? NaN : v)));
     }
   }
-  const buf = new SampleBuffer(names, Math.max(16, t.length));
+  return { names, data };
+}
+
+/** The same as one columnar buffer (null → NaN). */
+export function compareBuffer(r: CompareResult): SampleBuffer {
+  const { names, data } = compareColumns(r);
+  const buf = new SampleBuffer(names, Math.max(16, data[0].length));
   buf.appendColumns(names, data);
   return buf;
 }

@@ -4,11 +4,12 @@ import { api, links } from '../api';
 import { errorMessage } from '../lib/errors';
 import { fmtNum, metricLabel } from '../lib/format';
 import { comparisonRows } from '../lib/metrics';
-import { compareBuffer } from '../lib/compare';
+import { compareColumns } from '../lib/compare';
+import type { TimePlotDef } from '../lib/plotdefs';
 import type { CompareResult } from '../lib/types';
 import { RUN_COLORS, jointCount, statusBadge } from './common';
 import { clear, h } from './dom';
-import { PlotGroup, type PlotDef } from './plots';
+import { PlotGroup } from './plots/group';
 
 export class CompareView {
   readonly el: HTMLElement;
@@ -26,12 +27,13 @@ export class CompareView {
 
   private renderEmpty(): void {
     clear(this.head, h('span', { class: 'run-title' }, 'Comparison'));
-    this.plots.setSource(null, []);
+    this.plots.setDefs([]);
     clear(this.metricsEl, h('div', { class: 'empty-state' }, h('h2', null, 'Nothing to compare'), h('p', null, 'In History, tick two or more runs and press "Compare selected".')));
   }
 
+  private defs: TimePlotDef[] = [];
   onTheme(): void {
-    this.plots.rebuild();
+    this.plots.rebuild(this.defs);
   }
 
   async show(ids: number[]): Promise<void> {
@@ -46,10 +48,11 @@ export class CompareView {
       return;
     }
     if (this.ids !== ids) return;
-    const buf = compareBuffer(r);
+    const cols = compareColumns(r);
+    const has = new Set(cols.names);
     const first = r.series[String(r.runs[0]?.id)] as Record<string, number[]> | undefined;
     const dof = jointCount(Object.keys(first ?? {}));
-    const defs: PlotDef[] = [];
+    const defs: TimePlotDef[] = [];
     const colorOf = (i: number) => RUN_COLORS[i % RUN_COLORS.length];
     for (let j = 1; j <= dof; j++) {
       for (const [ch, title] of [
@@ -58,13 +61,16 @@ export class CompareView {
         [`tau${j}`, `joint ${j} · torque τ`],
       ] as const) {
         const series = r.runs.map((run, i) => ({ channel: `${run.id}:${ch}`, label: `#${run.id}`, color: colorOf(i) }));
-        if (ch.startsWith('q') && buf.has(`${r.runs[0].id}:qd${j}`))
+        if (ch.startsWith('q') && has.has(`${r.runs[0].id}:qd${j}`))
           series.unshift({ channel: `${r.runs[0].id}:qd${j}`, label: 'q_d', color: getComputedStyle(document.documentElement).getPropertyValue('--plot-ref').trim() || '#999', dash: [5, 4] } as never);
-        defs.push({ id: `${ch}`, title, unit: ch.startsWith('tau') ? 'N·m' : 'rad', series });
+        defs.push({ kind: 'time', id: `${ch}`, title, unit: ch.startsWith('tau') ? 'N·m' : 'rad', series });
       }
     }
-    this.plots.setSource(buf, defs);
-    const tl = buf.last('t');
+    this.defs = defs;
+    this.plots.reset();
+    this.plots.source.columns(cols.names, cols.data);
+    this.plots.setDefs(defs);
+    const tl = cols.data[0][cols.data[0].length - 1];
     this.plots.setDomain(0, Number.isFinite(tl) ? tl : 1);
     clear(
       this.head,

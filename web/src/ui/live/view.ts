@@ -1,0 +1,557 @@
+// The live view: set-up (scenario, controller, gains, conditions, run options) beside the run
+// (plots, events legend, metrics), under the run bar. A run streams through the data worker;
+// a stored run is drawn from its series the same way.
+import { api, wsUrl } from '../../api';
+import { failing, needsConfirmation } from '../../lib/conditions';
+import { ApiError, errorMessage } from '../../lib/errors';
+import { markerEvents, plantChanges } from '../../lib/markers';
+import { plainWords } from '../../lib/plain';
+import { applyChoice, channelInfos, choiceKey, defaultPlots, parseChoice, phasePortrait, slidingSlope, taskPath, type PlotChoice, type XYPlotDef } from '../../lib/plotdefs';
+import { runAgainRequest, type StartBody } from '../../lib/runagain';
+import { initialValues, type ParamValues } from '../../lib/schema';
+import type { Channel, ConditionsResult, ControllerInfo, JointMetrics, RunDetail, RunEvent, RunSummary, Scenario } from '../../lib/types';
+import { exportLinks, metricsTable } from '../common';
+import { clear, confirmDialog, h, toast } from '../dom';
+import { PlotChooser } from '../plots/chooser';
+import type { PlotMarker } from '../plots/draw-markers';
+import { PlotGroup } from '../plots/group';
+import { RunBar } from '../runbar';
+import { body, ConditionsPanel } from './conditions';
+import { EventList } from './eventlist';
+import { ParamsForm } from './params';
+import { RunOptions, scenarioInfo } from './setup';
+
+interface RunState {
+  id: number;
+  summary: RunSummary | null;
+  detail: RunDetail | null;
+  status: string;
+  live: boolean;
+  events: RunEvent[];
+  metrics: JointMetrics[] | null;
+  duration: number;
+  t: number;
+  joints: string[];
+  channels: Channel[] | string[];
+  cause: string;
+  ideal: boolean;
+  decimated: boolean;
+}
+
+export class LiveView {
+  readonly el: HTMLElement;
+  readonly runbar = new RunBar();
+  private scenarios: Scenario[] = [];
+  private controllers = new Map<string, ControllerInfo>();
+  private scenario: Scenario | null = null;
+  private controller: ControllerInfo | null = null;
+  private params = new ParamsForm();
+  private conds = new ConditionsPanel();
+  private options = new RunOptions();
+  private run: RunState | null = null;
+  /** gains in force on the server for the live run, and their conditions */
+  private applied: ParamValues = {};
+  private appliedConds: ConditionsResult | null = null;
+  private plots: PlotGroup;
+  private chooser = new PlotChooser();
+  private choice: PlotChoice = parseChoice(null);
+  private eventList = new EventList();
+  private scenarioSel = h('select', { id: 'scenario', 'data-testid': 'scenario' });
+  private scenarioInfo = h('div', { class: 'scenario-info' });
+  private controllerSel = h('select', { id: 'controller', 'data-testid': 'controller' });
+  private controllerInfo = h('div', { class: 'controller-info' });
+  private plotsEl = h('div', { class: 'plots', id: 'plots', 'data-samples': '0' });
+  private toolsEl = h('div', { class: 'run-tools' });
+  private emptyEl = h('div', { class: 'empty-state' }, h('h2', null, 'No run on screen'), h('p', null, 'Pick a scenario and a controller, adjust the gains, then press Start. Past runs open from History.'));
+  private metricsEl = h('div', { id: 'metrics' });
+  private setupEl: HTMLElement;
+  private lastReadout = 0;
+
+  constructor() {
+    this.plots = new PlotGroup(this.plotsEl);
+    this.plots.onDraw = () => this.updateReadout();
+    this.plots.onViewChange = (v) => this.refine(v);
+    const toggle = h('button', { type: 'button', class: 'btn setup-toggle', id: 'setup-toggle', 'aria-expanded': 'true', 'aria-controls': 'setup' }, 'Set-up ▾');
+    this.setupEl = h(
+      'aside',
+      { class: 'setup', id: 'setup', 'aria-label': 'Run set-up' },
+      h('section', { class: 'card' }, h('label', { for: 'scenario', class: 'sec-title' }, 'Experiment'), this.scenarioSel, this.scenarioInfo),
+      h('section', { class: 'card' }, h('label', { for: 'controller', class: 'sec-title' }, 'Controller'), this.controllerSel, this.controllerInfo),
+      h('section', { class: 'card' }, h('h2', { class: 'sec-title' }, 'Gains'), this.params.el),
+      h('section', { class: 'card', id: 'conditions-card' }, h('h2', { class: 'sec-title' }, 'Stability conditions ', this.conds.summary), this.conds.el),
+      this.options.el,
+      this.conds.sticky,
+    );
+    toggle.addEventListener('click', () => {
+      const collapsed = this.setupEl.classList.toggle('collapsed');
+      toggle.setAttribute('aria-expanded', String(!collapsed));
+      toggle.textContent = collapsed ? 'Set-up ▸' : 'Set-up ▾';
+    });
+    const main = h(
+      'section',
+      { class: 'run', 'aria-label': 'Run' },
+      this.toolsEl,
+      this.chooser.panel,
+      this.emptyEl,
+      this.plotsEl,
+      h('div', { class: 'bottom' }, h('section', { class: 'card' }, h('h2', { class: 'sec-title' }, 'Events ', h('span', { class: 'muted' }, '(numbers as on the plots)')), this.eventList.el), h('section', { class: 'card grow' }, h('h2', { class: 'sec-title' }, 'Metrics'), this.metricsEl)),
+    );
+    this.el = h('div', { class: 'view live', id: 'view-live' }, this.runbar.el, toggle, h('div', { class: 'live-body' }, this.setupEl, main));
+    this.scenarioSel.addEventListener('change', () => this.selectScenario(this.scenarioSel.value));
+    this.controllerSel.addEventListener('change', () => this.selectController(this.controllerSel.value));
+    this.runbar.onStart = () => void this.start();
+    this.runbar.onStop = () => void this.stop();
+    this.runbar.onRunAgain = () => void this.runAgain();
+    this.runbar.bindKeys(() => !this.el.hidden);
+    this.params.onValidity = () => this.onValidity();
+    this.params.onCommit = (name, next, prev) => void this.onCommit(name, next, prev);
+    this.conds.onUse = (v) => this.params.setValues(v, true);
+    this.chooser.onChange = (c) => {
+      this.choice = c;
+      if (this.run) localStorage.setItem(choiceKey(this.run.summary?.scenario ?? this.scenario?.id ?? '', this.run.summary?.controller ?? this.controller?.id ?? ''), JSON.stringify(c));
+      this.applyPlots();
+      this.chooser.render();
+    };
+    this.renderRun();
+  }
+
+  async init(): Promise<void> {
+    try {
+      const [sc, ct] = await Promise.all([api.scenarios(), api.controllers()]);
+      this.scenarios = sc;
+      this.controllers = new Map(ct.map((c) => [c.id, c]));
+    } catch (e) {
+      toast(errorMessage(e, 'Loading scenarios and controllers'), 'error');
+      clear(this.scenarioInfo, h('p', { class: 'error' }, errorMessage(e)));
+      return;
+    }
+    clear(this.scenarioSel, this.scenarios.map((s) => h('option', { value: s.id }, `${s.id} — ${plainWords(s.title)}`)));
+    if (this.scenarios.length === 0) return void clear(this.scenarioInfo, h('p', { class: 'empty' }, 'The server has no scenarios.'));
+    this.selectScenario(this.scenarios[0].id);
+  }
+
+  get scenarioList(): Scenario[] {
+    return this.scenarios;
+  }
+  get controllerList(): ControllerInfo[] {
+    return [...this.controllers.values()];
+  }
+  get isRunning(): boolean {
+    return !!this.run?.live && this.run.status === 'running';
+  }
+
+  onTheme(): void {
+    this.applyPlots();
+  }
+
+  setHardwarePresent(present: boolean): void {
+    if (present === this.options.hardwarePresent) return;
+    this.options.setHardware(present);
+    this.renderBar();
+  }
+
+  // ---------- set-up ----------
+
+  selectScenario(id: string, keepController?: string, params?: Record<string, number[]>): void {
+    const s = this.scenarios.find((x) => x.id === id) ?? null;
+    this.scenario = s;
+    this.scenarioSel.value = id;
+    if (!s) return;
+    this.options.durationIn.value = String(s.duration);
+    clear(this.scenarioInfo, scenarioInfo(s));
+    const opts = s.controllers?.length ? s.controllers.map((c) => ({ id: c.id, label: c.label || this.controllers.get(c.id)?.name || c.id })) : this.controllerList.map((c) => ({ id: c.id, label: c.name }));
+    clear(this.controllerSel, opts.map((o) => h('option', { value: o.id }, `${o.id} — ${plainWords(o.label)}`)));
+    const pick = keepController && opts.some((o) => o.id === keepController) ? keepController : opts[0]?.id;
+    if (pick) this.selectController(pick, params);
+    else clear(this.params.el, h('p', { class: 'empty' }, 'This scenario lists no controllers.'));
+  }
+
+  private presetOf(id: string): { values: ParamValues; label: string } | null {
+    const s = this.scenario;
+    const c = this.controllers.get(id);
+    const p = s?.controllers?.find((x) => x.id === id);
+    if (!s || !c || !p) return null;
+    return { values: initialValues(c.params, s.dof, p.params), label: plainWords(p.label) || id };
+  }
+
+  selectController(id: string, params?: Record<string, number[]>): void {
+    const label = this.scenario?.controllers?.find((x) => x.id === id)?.label ?? id;
+    const c = this.controllers.get(id) ?? { id, name: label, params: [], signals: [] };
+    this.controller = c;
+    this.controllerSel.value = id;
+    if (!this.scenario) return;
+    const exp = this.scenario.controllers?.find((x) => x.id === id)?.params;
+    const values = initialValues(c.params, this.scenario.dof, exp, params);
+    clear(this.controllerInfo, c.law ? h('p', { class: 'law' }, plainWords(c.law)) : null);
+    this.params.render(c.params, this.scenario.dof, this.scenario.joints ?? [], values);
+    this.params.lock(this.isRunning);
+    this.conds.schedule.cancel();
+    void this.conds.evaluate();
+  }
+
+  private condContext(): void {
+    if (!this.scenario || !this.controller) return;
+    const preset = this.presetOf(this.controller.id);
+    this.conds.setContext({ scenario: this.scenario.id, controller: this.controller.id, specs: this.controller.params, values: this.params.current, invalid: this.params.state.blockReason(), preset: preset?.values ?? null, presetLabel: preset?.label ?? '' });
+  }
+
+  private onValidity(): void {
+    this.condContext();
+    if (!this.params.state.valid) void this.conds.evaluate();
+    this.renderBar();
+  }
+
+  /** One committed change: re-evaluated at once; during a run, applied after a guardrail check. */
+  private async onCommit(name: string, next: number[], prev: number[]): Promise<void> {
+    this.condContext();
+    const spec = this.params.spec(name);
+    if (!(this.isRunning && spec?.tunable)) {
+      this.conds.schedule();
+      return;
+    }
+    const run = this.run!;
+    const candidate = { ...this.applied, [name]: next };
+    let r: ConditionsResult | null = null;
+    try {
+      r = await this.conds.check(candidate);
+    } catch (e) {
+      toast(errorMessage(e, 'Checking the stability conditions'), 'error');
+    }
+    const before = new Set((this.appliedConds?.conditions ?? []).filter((c) => c.holds).map((c) => c.id));
+    const broken = (r?.conditions ?? []).filter((c) => !c.holds && before.has(c.id));
+    if (broken.length) {
+      const ok = await confirmDialog(
+        'This change breaks a stability condition',
+        h('div', null, h('p', null, `Changing ${name} to ${next.join(', ')} during the run violates:`), h('ul', { class: 'cond-list' }, broken.map((c) => h('li', { class: 'cond fails' }, h('span', { class: 'eq' }, c.equation), ' ', c.statement))), h('p', null, 'The run may diverge. Apply it anyway?')),
+        'Apply anyway',
+        true,
+      );
+      if (!ok) {
+        this.params.revert(name, this.applied[name] ?? prev);
+        this.condContext();
+        void this.conds.evaluate();
+        return;
+      }
+    }
+    if (this.run !== run || !this.isRunning) return;
+    try {
+      await api.patch(run.id, { [name]: body([spec], { [name]: next })[name] });
+      this.applied = candidate;
+      this.appliedConds = r;
+    } catch (e) {
+      if (e instanceof ApiError && e.code === 'not_running') {
+        // the run ended meanwhile: the value stays in the set-up for the next run
+        toast(`Run ${run.id} has ended; ${name} = ${next.join(', ')} is kept for the next run.`, 'info');
+        void api.run(run.id).then((d) => this.fill(d));
+      } else {
+        toast(errorMessage(e, `Changing ${name}`), 'error');
+        this.params.revert(name, this.applied[name] ?? prev);
+      }
+    }
+    this.condContext();
+    void this.conds.evaluate();
+  }
+
+  // ---------- runs ----------
+
+  private async confirmConditions(cond: ConditionsResult | null): Promise<boolean> {
+    if (!needsConfirmation(cond)) return true;
+    const fails = failing(cond);
+    return confirmDialog(
+      'Stability conditions fail',
+      h(
+        'div',
+        null,
+        h('p', null, `These gains violate ${fails.length} stability condition${fails.length === 1 ? '' : 's'}. The conditions are sufficient, not necessary: the run may still converge, or it may diverge.`),
+        h('ul', { class: 'cond-list' }, fails.map((c) => h('li', { class: 'cond fails' }, h('span', { class: 'eq' }, c.equation), ' ', c.statement))),
+      ),
+      'Start anyway',
+      true,
+    );
+  }
+
+  private async start(): Promise<void> {
+    if (!this.scenario || !this.controller || this.isRunning) return;
+    if (!this.params.syncFromBoxes()) return void toast(`Cannot start: ${this.params.state.blockReason()}`, 'error');
+    const o = this.options.read(this.scenario.duration);
+    if (!o.ok) return void toast(o.error, 'error');
+    this.conds.schedule.cancel();
+    this.condContext();
+    const cond = await this.conds.evaluate();
+    if (this.conds.error) return void toast(`Cannot start: ${this.conds.error}`, 'error');
+    if (!(await this.confirmConditions(cond))) return;
+    const req: StartBody = { scenario: this.scenario.id, controller: this.controller.id, params: body(this.controller.params, this.params.current), ...o.req };
+    await this.launch(req, cond);
+  }
+
+  private async launch(req: StartBody, cond: ConditionsResult | null): Promise<void> {
+    this.runbar.startBtn.disabled = true;
+    try {
+      const { id } = await api.start(req);
+      this.applied = this.params.current;
+      this.appliedConds = cond;
+      this.attachLive(id, req.duration ?? this.scenario?.duration ?? 1, !!req.ideal);
+      history.replaceState(null, '', `#/run/${id}`);
+    } catch (e) {
+      toast(errorMessage(e, 'Starting the run'), 'error');
+    }
+    this.renderBar();
+  }
+
+  /** Repeats the run on screen exactly: its starting gains, duration, mode, speed, seed and backend. */
+  private async runAgain(): Promise<void> {
+    const d = this.run?.detail;
+    if (!d || this.isRunning) return;
+    const req = runAgainRequest({ ...d, ideal: this.run?.ideal });
+    this.loadSetupFrom(d);
+    this.condContext();
+    const cond = await this.conds.evaluate();
+    if (!(await this.confirmConditions(cond))) return;
+    await this.launch(req, cond);
+  }
+
+  private async stop(): Promise<void> {
+    const run = this.run;
+    if (!run) return;
+    this.runbar.stopBtn.disabled = true;
+    try {
+      await api.stop(run.id);
+    } catch (e) {
+      toast(errorMessage(e, 'Stopping the run'), 'error');
+      this.renderBar();
+    }
+  }
+
+  private newRun(id: number, d: Partial<RunDetail>, live: boolean): RunState {
+    return { id, summary: (d as RunSummary) ?? null, detail: null, status: d.status ?? 'running', live, events: d.events ?? [], metrics: d.metrics ?? null, duration: d.duration ?? 1, t: d.t ?? 0, joints: d.joints ?? this.scenario?.joints ?? [], channels: d.channels ?? [], cause: d.end?.cause ?? '', ideal: false, decimated: false };
+  }
+
+  async open(id: number): Promise<void> {
+    if (this.run?.id === id) {
+      // the run on screen: reopening restores its set-up (what it ran with)
+      if (!this.run.live && this.run.detail) this.loadSetupFrom(this.run.detail);
+      return;
+    }
+    let d: RunDetail;
+    try {
+      d = await api.run(id);
+    } catch (e) {
+      return void toast(errorMessage(e, `Opening run ${id}`), 'error');
+    }
+    if (d.status === 'running') {
+      if (this.scenarios.some((x) => x.id === d.scenario)) this.selectScenario(d.scenario, d.controller, d.params_now ?? d.params);
+      this.attachLive(id, d.duration, false);
+      this.applied = this.params.current;
+      this.appliedConds = this.conds.result;
+      this.fill(d);
+      return;
+    }
+    this.run = { ...this.newRun(id, d, false), detail: d, summary: d };
+    this.plots.streaming = false;
+    this.plots.reset();
+    this.loadSetupFrom(d);
+    this.applyPlots();
+    this.renderRun();
+    const names = (d.channels ?? []).map((c) => c.name);
+    this.plots.source.handlers = {
+      stored: (s) => {
+        if (this.run?.id !== id) return;
+        this.run.decimated = s.decimated;
+        if (!this.run.channels.length) this.run.channels = s.channels;
+        this.plots.setDomain(0, Math.max(d.t || 0, 1e-3));
+        this.applyPlots();
+      },
+      error: (m) => toast(`Loading the series of run ${id}: ${m}`, 'error'),
+    };
+    this.plots.source.stored(id, names.length ? names : null, 20000);
+  }
+
+  private refineTimer: ReturnType<typeof setTimeout> | null = null;
+  private refine(view: [number, number] | null): void {
+    const run = this.run;
+    if (!run || run.live || !run.decimated) return;
+    if (this.refineTimer) clearTimeout(this.refineTimer);
+    this.refineTimer = setTimeout(() => (view ? this.plots.source.refine(run.id, view[0], view[1]) : this.plots.source.overview()), 250);
+  }
+
+  private loadSetupFrom(d: RunDetail): void {
+    if (this.scenarios.some((s) => s.id === d.scenario)) this.selectScenario(d.scenario, d.controller, d.params);
+    this.options.fill(d);
+  }
+
+  private fill(d: RunDetail): void {
+    const run = this.run;
+    if (!run || run.id !== d.id) return;
+    run.summary = d;
+    run.detail = d;
+    if (d.events?.length && run.events.length <= d.events.length) run.events = d.events.slice();
+    if (d.metrics) run.metrics = d.metrics;
+    if (d.status !== 'running') {
+      run.status = d.status;
+      run.cause = d.end?.cause ?? run.cause;
+      run.live = false;
+    }
+    run.t = Math.max(run.t, d.t ?? 0);
+    run.joints = d.joints ?? run.joints;
+    this.renderRun();
+  }
+
+  private attachLive(id: number, duration: number, ideal: boolean): void {
+    const run: RunState = { ...this.newRun(id, { duration }, true), ideal };
+    this.run = run;
+    this.plots.reset();
+    this.plots.setDomain(0, duration);
+    this.plots.streaming = true;
+    this.renderRun();
+    this.plots.source.handlers = {
+      header: (hd) => {
+        if (this.run !== run) return;
+        run.joints = hd.joints?.length ? hd.joints : run.joints;
+        run.channels = hd.channels;
+        run.summary = hd.run;
+        if (hd.run?.duration) run.duration = hd.run.duration;
+        this.plots.setDomain(0, run.duration);
+        this.applyPlots();
+        this.renderRun();
+      },
+      event: (e) => {
+        if (this.run !== run) return;
+        if (run.events.some((x) => x.t === e.t && x.name === e.name && String(x.new) === String(e.new))) return;
+        run.events.push(e);
+        this.refreshMarkers();
+      },
+      status: (s) => {
+        if (this.run !== run) return;
+        run.status = s.status;
+        run.t = s.t ?? run.t;
+        run.cause = s.cause ?? '';
+        if (s.status !== 'running') {
+          run.live = false;
+          this.plots.streaming = false;
+          toast(`Run ${run.id} ${s.status}${s.cause ? ': ' + s.cause : ''}.`, s.status === 'completed' ? 'ok' : s.status === 'stopped' ? 'info' : 'error');
+        }
+        this.renderRun();
+      },
+      metrics: (m) => {
+        if (this.run !== run) return;
+        run.metrics = m;
+        this.renderRun();
+      },
+      progress: (p) => {
+        if (this.run !== run) return;
+        run.t = p.t;
+        if (p.duration) run.duration = p.duration;
+      },
+      wsError: () => this.run === run && run.status === 'running' && toast(`Lost the live stream of run ${id}.`, 'error'),
+      closed: () => {
+        if (this.run !== run) return;
+        api
+          .run(id)
+          .then((d) => {
+            if (this.run !== run) return;
+            if (d.status === 'running') setTimeout(() => this.run === run && this.plots.source.live(wsUrl(id), run.duration), 500);
+            else {
+              this.plots.streaming = false;
+              this.fill(d);
+            }
+          })
+          .catch((e) => toast(errorMessage(e, `Reading run ${id}`), 'error'));
+      },
+    };
+    this.plots.source.live(wsUrl(id), duration);
+  }
+
+  // ---------- plots ----------
+
+  private applyPlots(): void {
+    const run = this.run;
+    if (!run || !run.channels.length) return;
+    const scen = run.summary?.scenario ?? this.scenario?.id ?? '';
+    const ctrl = run.summary?.controller ?? this.controller?.id ?? '';
+    this.choice = parseChoice(localStorage.getItem(choiceKey(scen, ctrl)));
+    const joints = this.scenario?.joints ?? run.joints;
+    const infos = channelInfos(run.channels);
+    const names = infos.map((i) => i.name);
+    const defaults = defaultPlots(run.channels, joints, this.choice.overlay);
+    const ctrlInfo = this.controllers.get(ctrl);
+    const values = run.detail?.params ?? this.applied;
+    const xyOf = (x: string, y: string, id: string): XYPlotDef | null => {
+      const m = /^phase(\d+)$/.exec(id);
+      if (m) return phasePortrait(Number(m[1]), names, slidingSlope(ctrlInfo?.params ?? [], values, Number(m[1])), joints);
+      if (id === 'task-path') return taskPath(infos);
+      const ix = infos.find((i) => i.name === x);
+      const iy = infos.find((i) => i.name === y);
+      return { kind: 'xy', id, title: `${y} against ${x}`, x: { channel: x, label: x, unit: ix?.unit ?? '' }, y: { channel: y, label: y, unit: iy?.unit ?? '' }, guides: [] };
+    };
+    const shown = applyChoice(defaults, this.choice, infos, xyOf);
+    const suggestions = [];
+    for (let j = 1; names.includes(`q${j}`); j++) if (phasePortrait(j, names, null, joints)) suggestions.push({ id: `phase${j}`, x: `e${j}`, y: `dq${j}-dqd${j}`, title: `phase portrait, joint ${j}` });
+    const tp = taskPath(infos);
+    if (tp) suggestions.push({ id: tp.id, x: tp.x.channel, y: tp.y.channel, title: tp.title });
+    this.plots.setDefs(shown);
+    this.chooser.set(this.choice, { defaults, shown, channels: infos, suggestions });
+    this.refreshMarkers();
+  }
+
+  private refreshMarkers(): void {
+    const run = this.run;
+    if (!run) return;
+    const plant = run.ideal ? [] : plantChanges(this.scenarios.find((s) => s.id === (run.summary?.scenario ?? this.scenario?.id))?.plant);
+    const m = markerEvents(run.events as (RunEvent & Record<string, unknown>)[], plant, run.duration);
+    this.plots.setEvents(m);
+    this.eventList.render(m, run.live ? 'No changes yet — change a gain marked "live" to tune.' : 'No gain changes.');
+    const local = new Map<string, PlotMarker[]>();
+    (run.metrics ?? []).forEach((jm, j) => {
+      const ms: PlotMarker[] = [];
+      const rise = jm.metrics?.rise_time;
+      const settle = jm.metrics?.settling_time;
+      if (typeof rise === 'number' && Number.isFinite(rise)) ms.push({ t: rise, label: `rise ${rise.toFixed(2)} s`, kind: 'metric' });
+      if (typeof settle === 'number' && Number.isFinite(settle)) ms.push({ t: settle, label: `settled ${settle.toFixed(2)} s`, kind: 'metric' });
+      if (ms.length) local.set(`e${j + 1}`, ms);
+    });
+    this.plots.setLocalMarkers(local);
+  }
+
+  // ---------- rendering ----------
+
+  private renderBar(): void {
+    const run = this.run;
+    this.params.lock(this.isRunning);
+    this.options.running = this.isRunning;
+    this.options.sync();
+    for (const el of [this.scenarioSel, this.controllerSel]) el.disabled = this.isRunning;
+    const blocked = !this.controller ? 'Pick a controller first.' : this.params.state.blockReason();
+    this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, canRunAgain: !!run?.detail && !this.isRunning, cause: run?.cause ?? '', readout: this.readoutText() });
+    document.title = run ? `Run #${run.id} · ${run.status} — RobustLab` : 'RobustLab';
+  }
+
+  private readoutText(): string {
+    const run = this.run;
+    if (!run) return '';
+    const n = this.plots.samples;
+    return `${n.toLocaleString('en-US')} samples${run.live ? ` · ${this.plots.fps} fps` : ''}${this.plots.thinned ? ' · thinned' : ''}`;
+  }
+
+  private renderRun(): void {
+    const run = this.run;
+    this.emptyEl.hidden = !!run;
+    this.plotsEl.hidden = !run;
+    const reset = h('button', { type: 'button', class: 'btn btn-sm', title: 'Plots: drag to zoom, shift+drag or shift+wheel to pan, ctrl+wheel to zoom, double-click or 0 to reset' }, '⤢ reset zoom');
+    reset.addEventListener('click', () => this.plots.resetZoom());
+    clear(this.toolsEl, run ? [this.chooser.button, reset, h('span', { class: 'spacer' }), exportLinks(run.id)] : null);
+    this.refreshMarkers();
+    if (!run) clear(this.metricsEl, h('p', { class: 'empty' }, 'Metrics appear when a run ends.'));
+    else if (run.metrics) clear(this.metricsEl, metricsTable(run.metrics, run.joints));
+    else clear(this.metricsEl, h('p', { class: 'empty' }, run.status === 'running' ? 'Metrics appear when the run ends.' : 'No metrics stored for this run.'));
+    this.renderBar();
+  }
+
+  private updateReadout(): void {
+    const now = performance.now();
+    if (now - this.lastReadout < 100) return;
+    this.lastReadout = now;
+    this.renderBar();
+    this.runbar.readout.dataset.samples = String(this.plots.samples);
+    this.runbar.readout.dataset.fps = String(this.plots.fps);
+  }
+}

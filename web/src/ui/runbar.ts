@@ -1,0 +1,100 @@
+// The run bar: Start, Stop, the run's status and time, "Run again" — always in sight above
+// the set-up and the plots, with its keyboard shortcuts shown on the buttons.
+import { fmtNum } from '../lib/format';
+import { backendLabel } from '../lib/hardware';
+import type { RunSummary } from '../lib/types';
+import { statusBadge } from './common';
+import { clear, h } from './dom';
+
+export interface RunBarState {
+  id: number | null;
+  status: string;
+  summary: RunSummary | null;
+  t: number;
+  duration: number;
+  running: boolean;
+  /** why Start is not possible right now, or null */
+  blocked: string | null;
+  canRunAgain: boolean;
+  cause: string;
+  readout: string;
+}
+
+export const SHORTCUTS: [string, string][] = [
+  ['Ctrl+Enter', 'Start with the gains and options shown'],
+  ['Ctrl+.', 'Stop'],
+  ['Enter', 'apply the value typed in a box'],
+  ['← → + − 0', 'pan, zoom, reset the plots (when they have focus)'],
+  ['Ctrl+Shift+Space', 'emergency stop (hardware)'],
+];
+
+export class RunBar {
+  readonly el: HTMLElement;
+  readonly startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'start', 'aria-keyshortcuts': 'Control+Enter' }, '▶ Start ', h('kbd', null, 'Ctrl+Enter'));
+  readonly stopBtn = h('button', { type: 'button', class: 'btn btn-danger', id: 'stop', disabled: true, 'aria-keyshortcuts': 'Control+.' }, '■ Stop ', h('kbd', null, 'Ctrl+.'));
+  readonly againBtn = h('button', { type: 'button', class: 'btn', id: 'run-again', hidden: true, title: 'Start a new run with the same starting gains, duration, mode, speed, seed and backend' }, '↻ Run again');
+  private info = h('span', { class: 'runbar-info' });
+  private time = h('span', { class: 'run-time', id: 'run-time' });
+  readonly progress = h('progress', { id: 'progress', max: 1, value: 0, 'aria-label': 'Run progress' });
+  readonly readout = h('span', { class: 'readout', id: 'readout' });
+  private blocked = h('span', { class: 'blocked', id: 'start-blocked', role: 'status' });
+  private keysBtn = h('button', { type: 'button', class: 'btn btn-sm', 'aria-expanded': 'false', 'aria-controls': 'shortcuts', title: 'Keyboard shortcuts' }, '⌨ keys');
+  private keys = h('div', { class: 'shortcuts card', id: 'shortcuts', hidden: true }, h('dl', null, SHORTCUTS.map(([k, v]) => [h('dt', null, h('kbd', null, k)), h('dd', null, v)])));
+
+  onStart: () => void = () => {};
+  onStop: () => void = () => {};
+  onRunAgain: () => void = () => {};
+
+  constructor() {
+    this.el = h('div', { class: 'runbar', id: 'runbar', role: 'region', 'aria-label': 'Run controls' }, this.startBtn, this.stopBtn, this.againBtn, this.info, this.time, this.progress, this.blocked, h('span', { class: 'spacer' }), this.readout, this.keysBtn, this.keys);
+    this.startBtn.addEventListener('click', () => this.onStart());
+    this.stopBtn.addEventListener('click', () => this.onStop());
+    this.againBtn.addEventListener('click', () => this.onRunAgain());
+    this.keysBtn.addEventListener('click', () => {
+      this.keys.hidden = !this.keys.hidden;
+      this.keysBtn.setAttribute('aria-expanded', String(!this.keys.hidden));
+    });
+  }
+
+  /** Global shortcuts; `active` tells whether the live view is on screen. */
+  bindKeys(active: () => boolean): void {
+    document.addEventListener('keydown', (e) => {
+      if (!active() || document.querySelector('dialog[open]')) return;
+      if ((e.ctrlKey || e.metaKey) && e.key === 'Enter') {
+        e.preventDefault();
+        if (!this.startBtn.disabled) this.onStart();
+      } else if ((e.ctrlKey || e.metaKey) && e.key === '.') {
+        e.preventDefault();
+        if (!this.stopBtn.disabled) this.onStop();
+      }
+    });
+  }
+
+  render(s: RunBarState): void {
+    this.startBtn.disabled = s.running || !!s.blocked;
+    this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
+    this.stopBtn.disabled = !s.running;
+    this.againBtn.hidden = !s.canRunAgain;
+    this.blocked.textContent = s.blocked ?? '';
+    this.blocked.hidden = !s.blocked;
+    const sum = s.summary;
+    if (s.id === null) {
+      clear(this.info, h('span', { class: 'muted' }, 'No run yet'));
+      this.time.textContent = '';
+      this.progress.value = 0;
+    } else {
+      clear(
+        this.info,
+        h('span', { class: 'run-title', 'data-run-id': String(s.id) }, `Run #${s.id}`),
+        statusBadge(s.status),
+        sum ? h('span', { class: 'muted run-what' }, `${sum.scenario} · ${sum.controller} · ${sum.mode === 'fast' ? 'fast' : `real time ×${fmtNum(sum.speed)}`}`) : null,
+        sum ? h('span', { class: `badge backend-badge ${sum.backend === 'hardware' ? 'hw' : ''}`, 'data-backend': sum.backend ?? 'sim', title: 'Backend the run ran on' }, backendLabel(sum.backend)) : null,
+        s.cause ? h('span', { class: 'muted cause', title: s.cause }, s.cause) : null,
+      );
+      this.time.textContent = `${s.t.toFixed(2)} / ${fmtNum(s.duration)} s`;
+      const frac = s.duration > 0 ? Math.min(1, s.t / s.duration) : 0;
+      this.progress.value = s.status === 'completed' ? 1 : frac;
+    }
+    this.readout.textContent = s.readout;
+  }
+}
