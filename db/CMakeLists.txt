@@ -1,11 +1,18 @@
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 # One file per store: runs and their series (database.cpp), the schema
-# (migrations.cpp), the SQLite helpers (sqlite.cpp); each feature adds its own.
+# (migrations.cpp), the SQLite helpers (sqlite.cpp); each feature adds its own:
+# accounts (users, classes), sessions and tokens, credentials (libsodium), audit, bookings.
 add_library(robustlab_db
   src/sqlite.cpp
   src/migrations.cpp
   src/database.cpp
+  src/credentials.cpp
+  src/accounts.cpp
+  src/sessions.cpp
+  src/audit.cpp
+  src/bookings.cpp
 )
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PkgConfig::SQLITE3 PRIVATE robustlab_warnings)
+target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PkgConfig::SQLITE3 PRIVATE PkgConfig::SODIUM robustlab_warnings)

@@ -34,7 +34,7 @@ sqlite3* openConnection(const std::filesystem::path& path) {
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
-    "rows, channels, joints, conditions, backend";
+    "rows, channels, joints, conditions, backend, COALESCE(owner_id, 0), owner, class, shared";
 
 RunRecord readSummary(Stmt& s) {
   RunRecord r;
@@ -57,6 +57,10 @@ RunRecord readSummary(Stmt& s) {
   r.joints = json::parse(s.text(16), nullptr, false);
   r.conditions = json::parse(s.text(17), nullptr, false);
   r.backend = s.text(18);
+  r.ownerId = s.i64(19);
+  r.owner = s.text(20);
+  r.className = s.text(21);
+  r.shared = s.i64(22) != 0;
   return r;
 }
 
@@ -119,11 +123,14 @@ long long Database::createRun(const RunRecord& r) {
   Transaction tx(writer_);
   Stmt s(writer_,
          "INSERT INTO runs (scenario, controller, status, mode, speed, seed, duration, ts, created_at, channels, joints, "
-         "conditions, backend) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
+         "conditions, backend, owner_id, owner, class, shared) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.scenario).bind(2, r.controller).bind(3, std::string("running")).bind(4, r.mode).bind(5, r.speed);
   s.bind(6, static_cast<long long>(r.seed)).bind(7, r.duration).bind(8, r.Ts).bind(9, r.createdAt);
   s.bind(10, r.channels.dump()).bind(11, r.joints.dump()).bind(12, r.conditions.dump());
   s.bind(13, r.backend);
+  if (r.ownerId > 0) s.bind(14, r.ownerId);
+  else s.bindNull(14);
+  s.bind(15, r.owner).bind(16, r.className).bind(17, r.shared ? 1 : 0);
   s.run();
   const long long id = sqlite3_last_insert_rowid(writer_);
   Stmt p(writer_, "INSERT INTO params (run_id, name, value) VALUES (?,?,?)");
@@ -247,14 +254,21 @@ std::optional<RunRecord> Database::getRun(long long id, bool details) {
 std::vector<RunRecord> Database::listRuns(const RunFilter& f, long long* total) {
   std::lock_guard lock(readMutex_);
   const std::string where =
-      " FROM runs WHERE (?1 = '' OR scenario = ?1) AND (?2 = '' OR controller = ?2) AND (?3 = '' OR status = ?3)";
+      " FROM runs WHERE (?1 = '' OR scenario = ?1) AND (?2 = '' OR controller = ?2) AND (?3 = '' OR status = ?3)"
+      " AND (?6 = '' OR owner = ?6 COLLATE NOCASE)"
+      " AND (?7 = 1 OR (?8 > 0 AND owner_id = ?8) OR (?9 <> '' AND class = ?9 COLLATE NOCASE) OR (?10 = 1 AND shared = 1))";
+  auto bindFilter = [&](Stmt& s) {
+    s.bind(1, f.scenario).bind(2, f.controller).bind(3, f.status).bind(6, f.owner);
+    s.bind(7, f.visible.all ? 1 : 0).bind(8, f.visible.ownerId).bind(9, f.visible.className);
+    s.bind(10, f.visible.shared ? 1 : 0);
+  };
   {
     Stmt s(reader_, ("SELECT count(*)" + where).c_str());
-    s.bind(1, f.scenario).bind(2, f.controller).bind(3, f.status);
+    bindFilter(s);
     *total = s.step() ? s.i64(0) : 0;
   }
   Stmt s(reader_, (std::string("SELECT ") + kSummaryColumns + where + " ORDER BY id DESC LIMIT ?4 OFFSET ?5").c_str());
-  s.bind(1, f.scenario).bind(2, f.controller).bind(3, f.status);
+  bindFilter(s);
   s.bind(4, static_cast<long long>(f.limit)).bind(5, static_cast<long long>(f.offset));
   std::vector<RunRecord> out;
   while (s.step()) out.push_back(readSummary(s));
@@ -294,6 +308,14 @@ std::unique_ptr<lab::Recorder> Database::loadSeries(long long id) {
     rec->commitRow();
   }
   return rec;
+}
+
+bool Database::setShared(long long id, bool shared) {
+  std::lock_guard lock(writeMutex_);
+  Stmt s(writer_, "UPDATE runs SET shared = ? WHERE id = ?");
+  s.bind(1, shared ? 1 : 0).bind(2, id);
+  s.run();
+  return sqlite3_changes(writer_) > 0;
 }
 
 bool Database::deleteRun(long long id) {

@@ -72,6 +72,93 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // Accounts (db/src/accounts.cpp, db/src/sessions.cpp): users, classes, sign-in
+    // sessions and API tokens; secrets are stored as digests only.
+    Migration{"0003-accounts", R"sql(
+CREATE TABLE classes (
+  name TEXT PRIMARY KEY COLLATE NOCASE,
+  title TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL
+);
+CREATE TABLE users (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL UNIQUE COLLATE NOCASE,
+  display_name TEXT NOT NULL,
+  role TEXT NOT NULL CHECK (role IN ('admin', 'instructor', 'student', 'observer')),
+  class TEXT REFERENCES classes(name) ON UPDATE CASCADE ON DELETE SET NULL,
+  password_hash TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  password_changed_at TEXT NOT NULL
+);
+CREATE INDEX users_by_class ON users(class);
+CREATE TABLE sessions (
+  digest TEXT PRIMARY KEY,
+  user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+  created REAL NOT NULL,
+  last_seen REAL NOT NULL,
+  expires REAL NOT NULL,
+  remote TEXT NOT NULL DEFAULT '',
+  user_agent TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX sessions_by_user ON sessions(user_id);
+CREATE TABLE api_tokens (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  digest TEXT NOT NULL UNIQUE,
+  prefix TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  last_used_at TEXT
+);
+CREATE INDEX api_tokens_by_user ON api_tokens(user_id);
+)sql"},
+    // The audit log (db/src/audit.cpp). No foreign keys: rows outlive users and runs.
+    Migration{"0004-audit", R"sql(
+CREATE TABLE audit (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  at TEXT NOT NULL,
+  user_id INTEGER,
+  user_name TEXT NOT NULL DEFAULT '',
+  class TEXT NOT NULL DEFAULT '',
+  remote TEXT NOT NULL DEFAULT '',
+  action TEXT NOT NULL,
+  target TEXT NOT NULL DEFAULT '',
+  detail TEXT NOT NULL DEFAULT '{}',
+  ok INTEGER NOT NULL DEFAULT 1
+);
+CREATE INDEX audit_by_user ON audit(user_name COLLATE NOCASE);
+CREATE INDEX audit_by_action ON audit(action);
+CREATE INDEX audit_by_class ON audit(class COLLATE NOCASE);
+)sql"},
+    // Who a run belongs to: its owner (id and name at the time), their class,
+    // and whether the owner shared it with everyone signed in.
+    Migration{"0005-run-owner", R"sql(
+ALTER TABLE runs ADD COLUMN owner_id INTEGER;
+ALTER TABLE runs ADD COLUMN owner TEXT NOT NULL DEFAULT '';
+ALTER TABLE runs ADD COLUMN class TEXT NOT NULL DEFAULT '';
+ALTER TABLE runs ADD COLUMN shared INTEGER NOT NULL DEFAULT 0;
+CREATE INDEX runs_by_owner ON runs(owner_id);
+CREATE INDEX runs_by_class ON runs(class);
+)sql"},
+    // The arm's calendar (db/src/bookings.cpp): published slots, their holder, the queue.
+    Migration{"0006-hardware-bookings", R"sql(
+CREATE TABLE hw_slots (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  starts REAL NOT NULL,
+  ends REAL NOT NULL,
+  class TEXT NOT NULL DEFAULT '',
+  holder_id INTEGER REFERENCES users(id) ON DELETE SET NULL,
+  booked_at TEXT,
+  created_by TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL
+);
+CREATE INDEX hw_slots_by_start ON hw_slots(starts);
+CREATE INDEX hw_slots_by_holder ON hw_slots(holder_id);
+CREATE TABLE hw_queue (
+  user_id INTEGER PRIMARY KEY REFERENCES users(id) ON DELETE CASCADE,
+  joined REAL NOT NULL
+);
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

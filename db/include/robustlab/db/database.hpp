@@ -37,6 +37,12 @@ struct RunRecord {
   long long id = 0;
   std::string scenario, controller, status = "running", mode = "realtime";
   std::string backend = "sim";                 // "sim" or "hardware"
+  // Who it belongs to (migration 0005-run-owner): the owner's user id (0: the
+  // single-user mode or a run from before accounts) and name, their class, and
+  // whether it is shared with everyone signed in.
+  long long ownerId = 0;
+  std::string owner, className;
+  bool shared = false;
   double speed = 1, duration = 0, Ts = 0;
   std::uint64_t seed = 0;
   std::string createdAt, endedAt;  // ISO 8601 UTC; endedAt empty while running
@@ -52,8 +58,19 @@ struct RunRecord {
   nlohmann::json metrics;                               // [{name, metrics, reasons}] or null
 };
 
+// Which runs a reader may see (from the server's permission table): every run,
+// or the union of their own (ownerId), their class's (className) and shared ones.
+struct RunVisibility {
+  bool all = true;
+  long long ownerId = 0;   // 0: none by ownership
+  std::string className;   // "": none by class
+  bool shared = false;
+};
+
 struct RunFilter {
   std::string scenario, controller, status;
+  std::string owner;       // a user name ("" = any)
+  RunVisibility visible;
   int limit = 50;
   int offset = 0;
 };
@@ -101,6 +118,8 @@ class Database {
   std::optional<RunRecord> getRun(long long id, bool details = true);
   // Newest first; returns the total matching count too.
   std::vector<RunRecord> listRuns(const RunFilter& filter, long long* total);
+  // Shares or unshares a run; false when there is no such run.
+  bool setShared(long long id, bool shared);
   // The stored samples as a recorder with every row published; nullptr when absent.
   std::unique_ptr<lab::Recorder> loadSeries(long long id);
   bool deleteRun(long long id);
