@@ -33,6 +33,9 @@ robustlab_test(test_lab SOURCES test_run.cpp test_scenarios.cpp LIBS robustlab_l
 add_test(NAME labctl_cli COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/cli-test
          -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_cli.cmake)
 set_tests_properties(labctl_cli PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios")
+# labctl users end to end (accounts in a fresh database).
+add_test(NAME labctl_users COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/cli-users-test
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_users.cmake)
 robustlab_test(test_alloc SOURCES test_alloc.cpp LIBS robustlab_lab)
 add_subdirectory(hardware)
 add_subdirectory(db)

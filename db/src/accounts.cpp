@@ -242,6 +242,23 @@ long long Accounts::countAdmins() {
   return db_.read([](sqlite3* db) { return adminsIn(db); });
 }
 
+Accounts::FirstAdmin Accounts::ensureAdmin(const std::string& name, const std::string& password) {
+  FirstAdmin out;
+  if (countAdmins() > 0) return out;
+  out.generated = password.empty();
+  out.password = out.generated ? generatePassword() : password;
+  if (auto existing = findUser(name)) {
+    // The name is taken by a non-admin: refuse rather than promote silently.
+    throw AccountError(AccountError::Kind::conflict, "there is no admin yet, but user '" + existing->name +
+                                                         "' exists with role " + std::string(roleName(existing->role)) +
+                                                         "; choose another name for the first admin");
+  }
+  addUser({name, "", Role::admin, ""}, out.password);
+  out.created = true;
+  if (!out.generated) out.password.clear();
+  return out;
+}
+
 std::vector<ClassInfo> Accounts::listClasses() {
   return db_.read([](sqlite3* db) {
     Stmt s(db,

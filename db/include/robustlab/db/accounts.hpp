@@ -82,6 +82,16 @@ class Accounts {
   long long countUsers();
   long long countAdmins();
 
+  // The first-start path (labd --init-admin, labctl users init): when there is
+  // no admin yet, creates `name` as admin with `password`, or with a generated
+  // one when `password` is empty. `created` false: an admin existed already.
+  struct FirstAdmin {
+    bool created = false;
+    bool generated = false;
+    std::string password;  // the generated one, to print once
+  };
+  FirstAdmin ensureAdmin(const std::string& name, const std::string& password);
+
   std::vector<ClassInfo> listClasses();
   std::optional<ClassInfo> findClass(std::string_view name);
   // Creates the class when missing (title updated when given); returns it.
