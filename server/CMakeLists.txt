@@ -8,6 +8,8 @@ add_library(robustlab_server
   src/frames.cpp
   src/run_manager.cpp
   src/permissions.cpp
+  src/access.cpp
+  src/arm_schedule.cpp
   src/routes.cpp
   src/handler_util.cpp
   src/handlers_catalogue.cpp
@@ -16,6 +18,9 @@ add_library(robustlab_server
   src/handlers_reports.cpp
   src/handlers_hardware.cpp
   src/handlers_static.cpp
+  src/handlers_accounts.cpp
+  src/handlers_audit.cpp
+  src/handlers_bookings.cpp
   src/api.cpp
   src/report.cpp
   src/http_server.cpp

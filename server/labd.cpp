@@ -3,7 +3,14 @@
 //
 //   labd [--port 8080] [--db data/robustlab.db] [--web DIR] [--bind 127.0.0.1]
 //        [--allow-origin ORIGIN]... [--scenarios DIR] [--threads N]
-//        [--hardware PORT [--arm-config FILE]]
+//        [--hardware PORT [--arm-config FILE] [--hardware-limits FILE]]
+//        [--init-admin NAME] [--session-hours 12] [--session-idle-minutes 120] [--secure-cookies]
+//
+// Accounts (docs/api.md, "Accounts"): with no users and a loopback --bind, labd
+// runs in single-user mode (everything allowed, the page says so). Bound to
+// any other address it refuses to start until an admin exists: create one
+// with `labctl users add NAME --role admin` or start with --init-admin NAME
+// (password from ROBUSTLAB_ADMIN_PASSWORD, else generated and printed once).
 //
 // --hardware: the serial port of the arm (a USB2Dynamixel's /dev/ttyUSB0, or
 // the link of `labctl hw emulate`); runs with "backend": "hardware" lease it.
@@ -13,15 +20,36 @@
 // SIGINT / SIGTERM: running runs are stopped and stored, then labd exits 0.
 #include "robustlab/db/database.hpp"
 #include "robustlab/hardware/backend.hpp"
+#include "robustlab/db/accounts.hpp"
+#include "robustlab/server/access.hpp"
 #include "robustlab/server/api.hpp"
+#include "robustlab/server/arm_schedule.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <boost/asio/ip/address.hpp>
+
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+
+namespace {
+
+// 127.0.0.0/8 and ::1 (and v4-mapped loopback).
+bool isLoopback(const std::string& bind) {
+  boost::system::error_code ec;
+  const auto a = boost::asio::ip::make_address(bind, ec);
+  if (ec) return false;
+  if (a.is_v4()) return a.to_v4().is_loopback();
+  const auto v6 = a.to_v6();
+  if (v6.is_v4_mapped()) return boost::asio::ip::make_address_v4(boost::asio::ip::v4_mapped, v6).is_loopback();
+  return v6.is_loopback();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace rl;
@@ -45,13 +73,37 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--hardware", hardwarePort, "serial port of the arm (or an emulator's link); enables hardware runs");
   app.add_option("--arm-config", armConfig, "arm configuration (JSON) for --hardware")->capture_default_str();
-  bool printRoutes = false;
+  std::string hardwareLimits;
+  app.add_option("--hardware-limits", hardwareLimits,
+                 "limits of hardware runs per role (JSON: {role: {max_duration, torque_limit, speed_limit, params}})");
+  std::string initAdmin;
+  app.add_option("--init-admin", initAdmin,
+                 "create this admin if there is none (password: $ROBUSTLAB_ADMIN_PASSWORD, else printed once)");
+  server::AccessOptions access;
+  double sessionHours = access.sessions.lifetime / 3600, idleMinutes = access.sessions.idle / 60;
+  app.add_option("--session-hours", sessionHours, "a sign-in lasts this long at most")
+      ->check(CLI::Range(0.01, 24.0 * 31))
+      ->capture_default_str();
+  app.add_option("--session-idle-minutes", idleMinutes, "a session unused this long ends")
+      ->check(CLI::Range(1.0, 60.0 * 24 * 31))
+      ->capture_default_str();
+  app.add_flag("--secure-cookies", access.secureCookies,
+               "mark the session cookie Secure over plain HTTP too (behind a reverse proxy that serves HTTPS)");
+  bool printRoutes = false, printPermissions = false;
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
+  app.add_flag("--print-permissions", printPermissions,
+               "print the permission table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
   if (printRoutes) {
     std::cout << server::routesMarkdown();
     return 0;
   }
+  if (printPermissions) {
+    std::cout << server::permissionsMarkdown();
+    return 0;
+  }
+  access.sessions.lifetime = sessionHours * 3600;
+  access.sessions.idle = idleMinutes * 60;
   opt.idleTimeout = std::chrono::seconds(idleSeconds);
 
   try {
@@ -63,6 +115,28 @@ int main(int argc, char** argv) {
       return 2;
     }
     db::Database database(dbPath);
+    // Accounts: the first admin, and the safe default beyond loopback.
+    db::Accounts accounts(database);
+    if (!initAdmin.empty()) {
+      const char* env = std::getenv("ROBUSTLAB_ADMIN_PASSWORD");
+      const auto made = accounts.ensureAdmin(initAdmin, env ? env : "");
+      if (made.created && made.generated)
+        std::cout << "labd: created admin '" << initAdmin << "' with one-time password: " << made.password
+                  << "\nlabd: (shown only now; change it with labctl users passwd " << initAdmin << ")" << std::endl;
+      else if (made.created)
+        std::cout << "labd: created admin '" << initAdmin << "' with the password from ROBUSTLAB_ADMIN_PASSWORD"
+                  << std::endl;
+    }
+    access.singleUserAllowed = isLoopback(opt.bind);
+    if (!access.singleUserAllowed && accounts.countAdmins() == 0) {
+      std::cerr << "labd: --bind " << opt.bind << " reaches beyond this computer, and there is no admin account yet;\n"
+                << "labd: nothing may run there without accounts. Create one first:\n"
+                << "labd:   labctl users add NAME --role admin --db " << dbPath << "\n"
+                << "labd: or start once with --init-admin NAME (password from ROBUSTLAB_ADMIN_PASSWORD, or printed)\n";
+      return 2;
+    }
+    server::HardwarePolicy policy =
+        hardwareLimits.empty() ? server::HardwarePolicy::defaults() : server::HardwarePolicy::load(hardwareLimits);
     if (const int n = database.markInterrupted()) std::cerr << "labd: " << n << " interrupted run(s) marked aborted\n";
     // The arm outlives the run manager: its runs hold leases on it.
     std::unique_ptr<hw::HardwareBackend> hardware;
@@ -72,6 +146,14 @@ int main(int argc, char** argv) {
     }
     server::RunManager runs(database);
     server::Api api(lib, runs, database, web, hardware.get());
+    server::Access guard(api.services(), access);
+    guard.install(api);
+    server::ArmSchedule schedule(api.services(), guard, policy);
+    schedule.install(api);
+    if (guard.singleUserMode())
+      std::cout << "labd: single-user mode (no accounts; listening on loopback only): everything is allowed" << std::endl;
+    else
+      std::cout << "labd: accounts mode (" << accounts.countUsers() << " user(s)); sign in at /#/signin" << std::endl;
     server::HttpServer http(api, runs, opt);
     http.listen();
     std::cout << "RobustLab listening on http://" << opt.bind << ":" << http.port() << "/" << std::endl;

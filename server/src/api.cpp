@@ -2,6 +2,8 @@
 
 #include "handler_util.hpp"
 
+#include "robustlab/server/access.hpp"
+
 #include "robustlab/lab/scenario.hpp"
 
 #include <algorithm>
@@ -85,8 +87,23 @@ long long RouteContext::idParam(const std::string& name) const {
 }
 
 void RouteContext::require(Action action) const {
+  if (authz) {
+    const Decision d = authz->decide(principal, action, nullptr);
+    if (!d.allowed) throw ApiError(d.status, d.status == 401 ? "unauthorized" : "forbidden", d.reason);
+    return;
+  }
   if (may && !may(action))
-    throw ApiError(403, "forbidden", "you may not " + std::string(actionName(action)) + " here");
+    throw ApiError(403, "forbidden", "you may not " + std::string(actionVerb(action)));
+}
+
+Decision RouteContext::decide(Action action, const ResourceOwner* owner) const {
+  if (!authz) return {};
+  return authz->decide(principal, action, owner);
+}
+
+void RouteContext::requireOn(Action action, const ResourceOwner& owner) const {
+  const Decision d = decide(action, &owner);
+  if (!d.allowed) throw ApiError(d.status, d.status == 401 ? "unauthorized" : "forbidden", d.reason);
 }
 
 Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
@@ -126,6 +143,51 @@ std::optional<long long> Api::streamTarget(const std::string& target) {
   return std::nullopt;
 }
 
+Api::StreamGrant Api::authorizeStream(const Request& req) noexcept {
+  StreamGrant g;
+  try {
+    auto split = splitTarget(req.target);
+    std::optional<long long> id = split ? streamTarget(req.target) : std::nullopt;
+    if (!id) {
+      g.refused = errorResponse(404, "not_found", "no such stream " + req.target + "; use /ws/runs/{id} of an existing run");
+      return g;
+    }
+    const Route* row = nullptr;
+    std::map<std::string, std::string> params;
+    for (auto& m : matchRoutes(split->first))
+      if (m.route->method == "GET") {
+        row = m.route;
+        params = m.params;
+      }
+    if (!row) {
+      g.refused = errorResponse(404, "not_found", "no such stream " + req.target);
+      return g;
+    }
+    RouteContext ctx{req, split->first, split->second, params, row, {}, {}, nullptr};
+    if (guard_)
+      if (auto refused = guard_(s_, ctx)) {
+        g.refused = std::move(*refused);
+        return g;
+      }
+    g.runId = *id;
+    if (s_.access) {
+      Presence::Watcher w;
+      w.userId = ctx.principal.id;
+      w.name = ctx.principal.signedIn() ? ctx.principal.name : "";
+      w.displayName = ctx.principal.signedIn() ? ctx.principal.displayName : ctx.principal.label();
+      w.role = ctx.principal.signedIn() ? std::string(db::roleName(ctx.principal.role)) : ctx.principal.label();
+      g.ticket = s_.access->presence.enter(*id, std::move(w));
+    }
+  } catch (const ApiError& e) {
+    g.refused = errorResponse(e.status(), e.code(), e.what(), e.allowed());
+  } catch (const std::exception& e) {
+    g.refused = errorResponse(500, "internal", std::string("internal error: ") + e.what());
+  } catch (...) {
+    g.refused = errorResponse(500, "internal", "internal error");
+  }
+  return g;
+}
+
 Response Api::route(const Request& req, const std::string& path, const Query& query) {
   auto found = matchRoutes(path);
   if (found.empty()) throw ApiError(404, "not_found", "no such endpoint " + path + "; see docs/api.md");
@@ -140,7 +202,7 @@ Response Api::route(const Request& req, const std::string& path, const Query& qu
     throw ApiError(405, "method_not_allowed", "method " + req.method + " is not allowed here; allowed: " + join(methods),
                    methods);
   }
-  RouteContext ctx{req, path, query, match->params, match->route, {}};
+  RouteContext ctx{req, path, query, match->params, match->route, {}, {}, nullptr};
   if (guard_)
     if (auto refused = guard_(s_, ctx)) return std::move(*refused);
   return match->route->handler(s_, ctx);

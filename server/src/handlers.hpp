@@ -36,6 +36,41 @@ Response postHardwareEstop(ApiServices& svc, RouteContext& ctx);
 // The hardware lease of a run and its client notifications (POST /api/runs with backend "hardware").
 RunHooks hardwareHooks(ApiServices& svc, const lab::Experiment& experiment);
 
+// handlers_runs.cpp (sharing)
+Response patchRun(ApiServices& svc, RouteContext& ctx);
+// The WebSocket route's row: GET /ws/runs/{id} without an upgrade (426).
+Response getRunStream(ApiServices& svc, RouteContext& ctx);
+
+// handlers_accounts.cpp
+Response postLogin(ApiServices& svc, RouteContext& ctx);
+Response postLogout(ApiServices& svc, RouteContext& ctx);
+Response getMe(ApiServices& svc, RouteContext& ctx);
+Response postMyPassword(ApiServices& svc, RouteContext& ctx);
+Response listTokens(ApiServices& svc, RouteContext& ctx);
+Response postToken(ApiServices& svc, RouteContext& ctx);
+Response deleteToken(ApiServices& svc, RouteContext& ctx);
+Response listUsers(ApiServices& svc, RouteContext& ctx);
+Response postUser(ApiServices& svc, RouteContext& ctx);
+Response getUser(ApiServices& svc, RouteContext& ctx);
+Response patchUser(ApiServices& svc, RouteContext& ctx);
+Response deleteUser(ApiServices& svc, RouteContext& ctx);
+Response postUserPassword(ApiServices& svc, RouteContext& ctx);
+Response listClasses(ApiServices& svc, RouteContext& ctx);
+Response postClass(ApiServices& svc, RouteContext& ctx);
+
+// handlers_audit.cpp
+Response getAudit(ApiServices& svc, RouteContext& ctx);
+Response getAuditCsv(ApiServices& svc, RouteContext& ctx);
+
+// handlers_bookings.cpp
+Response listSlots(ApiServices& svc, RouteContext& ctx);
+Response postSlots(ApiServices& svc, RouteContext& ctx);
+Response deleteSlot(ApiServices& svc, RouteContext& ctx);
+Response postBooking(ApiServices& svc, RouteContext& ctx);
+Response deleteBooking(ApiServices& svc, RouteContext& ctx);
+Response postQueue(ApiServices& svc, RouteContext& ctx);
+Response deleteQueue(ApiServices& svc, RouteContext& ctx);
+
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);
 

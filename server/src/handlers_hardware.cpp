@@ -4,6 +4,8 @@
 #include "handlers.hpp"
 
 #include "robustlab/hardware/backend.hpp"
+#include "robustlab/server/access.hpp"
+#include "robustlab/server/arm_schedule.hpp"
 
 #include <charconv>
 
@@ -51,11 +53,14 @@ RunHooks hardwareHooks(ApiServices& svc, const lab::Experiment& experiment) {
   return hooks;
 }
 
-Response getHardware(ApiServices& svc, RouteContext&) {
-  return jsonResponse(200, svc.hw ? svc.hw->status() : json{{"backend", "none"}});
+Response getHardware(ApiServices& svc, RouteContext& ctx) {
+  json j = svc.hw ? svc.hw->status() : json{{"backend", "none"}};
+  // Who drives, how long is left, who watches, what the asker may do (arm_schedule.hpp).
+  if (svc.hw && svc.schedule) j["session"] = svc.schedule->status(ctx);
+  return jsonResponse(200, j);
 }
 
-Response postHardwareEstop(ApiServices& svc, RouteContext&) {
+Response postHardwareEstop(ApiServices& svc, RouteContext& ctx) {
   auto& hw = requireHardware(svc);
   // Torque off first, then end the owning run.
   const std::string owner = hw.owner();
@@ -66,6 +71,9 @@ Response postHardwareEstop(ApiServices& svc, RouteContext&) {
     const auto [ptr, ec] = std::from_chars(owner.data(), owner.data() + owner.size(), id);
     if (ec == std::errc() && ptr == owner.data() + owner.size() && svc.runs.requestStop(id)) body["run"] = id;
   }
+  // Who pressed it: ctx.principal (the audit row names them).
+  auditEvent(svc, ctx, "estop", body["run"].is_null() ? "arm" : "run " + std::to_string(body["run"].get<long long>()),
+             {{"run", body["run"]}});
   return jsonResponse(200, body);
 }
 

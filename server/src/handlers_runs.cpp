@@ -5,6 +5,8 @@
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/access.hpp"
+#include "robustlab/server/arm_schedule.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -14,9 +16,18 @@ namespace rl::server {
 
 using nlohmann::json;
 
+namespace {
+
+std::string runClass(ApiServices& svc, long long id) {
+  auto r = svc.db.getRun(id, false);
+  return r ? r->className : std::string();
+}
+
+}  // namespace
+
 Response postRun(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
-  checkKeys(body, {"scenario", "controller", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
+  checkKeys(body, {"scenario", "controller", "params", "duration", "seed", "mode", "speed", "ideal", "backend", "shared"});
   lab::RunOptions opt;
   if (body.contains("duration")) {
     if (!body["duration"].is_number())
@@ -36,6 +47,16 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     opt.idealPlant = body["ideal"].get<bool>();
   }
   db::RunRecord meta;
+  // The run belongs to the asker (and their class); "shared": true shows it to everyone signed in.
+  if (ctx.principal.signedIn()) {
+    meta.ownerId = ctx.principal.id;
+    meta.owner = ctx.principal.name;
+    meta.className = ctx.principal.className;
+  }
+  if (body.contains("shared")) {
+    if (!body["shared"].is_boolean()) throw ApiError(400, "wrong_type", "'shared' must be true or false");
+    meta.shared = body["shared"].get<bool>();
+  }
   meta.mode = "realtime";
   if (body.contains("mode")) {
     const std::vector<std::string> modes = {"realtime", "fast"};
@@ -73,7 +94,18 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
   auto ex = experimentOf(svc.lib, body, opt);
   meta.scenario = ex.scenario->id;
   RunHooks hooks;
-  if (meta.backend == "hardware") hooks = hardwareHooks(svc, ex);
+  if (meta.backend == "hardware") {
+    // The asker's limits on the arm (arm_schedule.hpp): duration, gain ranges, torque and speed.
+    if (svc.schedule) svc.schedule->checkStart(ctx.principal, ex.duration, ex.controller->params());
+    hooks = hardwareHooks(svc, ex);
+    if (const HardwareLimits* lim = svc.schedule ? svc.schedule->limitsFor(ctx.principal) : nullptr) {
+      const HardwareLimits limits = *lim;
+      const sim::CommandKind command = ex.controller->info().command;
+      hooks.plant = [lease = std::move(hooks.plant), limits, command](long long id) {
+        return limitPlant(lease(id), limits, command);
+      };
+    }
+  }
   std::shared_ptr<LiveRun> run;
   try {
     run = svc.runs.start(std::move(ex), std::move(meta), std::move(hooks));
@@ -83,6 +115,9 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     // The arm failed while the run was being set up (torque on, first reading).
     throw ApiError(503, "hardware_error", std::string("the hardware did not respond: ") + e.what());
   }
+  auditEvent(svc, ctx, "run_start", "run " + std::to_string(run->meta.id),
+             {{"scenario", run->meta.scenario}, {"controller", run->meta.controller}, {"backend", run->meta.backend},
+              {"duration", run->meta.duration}});
   Response r = jsonResponse(201, {{"id", run->meta.id}});
   r.headers.emplace_back("Location", "/api/runs/" + std::to_string(run->meta.id));
   return r;
@@ -98,6 +133,8 @@ Response listRuns(ApiServices& svc, RouteContext& ctx) {
       throw ApiError(400, "bad_request", "unknown status '" + it->second + "'; allowed: " + join(statuses), statuses);
     f.status = it->second;
   }
+  if (auto it = ctx.query.find("owner"); it != ctx.query.end()) f.owner = it->second;
+  f.visible = runVisibility(ctx);
   f.limit = static_cast<int>(intParam(ctx.query, "limit", 50, 1, 500));
   f.offset = static_cast<int>(intParam(ctx.query, "offset", 0, 0, 1'000'000'000));
   long long total = 0;
@@ -110,7 +147,19 @@ Response listRuns(ApiServices& svc, RouteContext& ctx) {
       const auto snap = live->snapshot(false);
       if (snap.status == "running" || r.status == "running") r = snap;
     }
-    out.push_back(summaryJson(r));
+    json j = summaryJson(r);
+    // What the asker may do with each run (the dashboard disables the rest, with the reason).
+    if (ctx.authz) {
+      const ResourceOwner owner{r.ownerId, r.className, r.shared};
+      json may = json::object();
+      for (auto [key, action] : {std::pair{"control", Action::control_run}, std::pair{"delete", Action::delete_run},
+                                 std::pair{"share", Action::share_run}}) {
+        const Decision dec = ctx.decide(action, &owner);
+        may[key] = dec.allowed ? json(true) : json(dec.reason);
+      }
+      j["you_may"] = may;
+    }
+    out.push_back(std::move(j));
   }
   return jsonResponse(200, {{"total", total}, {"runs", out}});
 }
@@ -125,12 +174,26 @@ Response getRun(ApiServices& svc, RouteContext& ctx) {
     for (const auto& e : d.record.events) p[e.at("name").get<std::string>()] = e.at("new");
     return p;
   }();
+  // What the asker may do with it (the dashboard disables the rest, with the reason).
+  if (auto stored = svc.db.getRun(id, false)) {
+    j["shared"] = stored->shared;
+    const ResourceOwner owner{stored->ownerId, stored->className, stored->shared};
+    json may = json::object();
+    for (auto [key, action] : {std::pair{"control", Action::control_run}, std::pair{"delete", Action::delete_run},
+                               std::pair{"share", Action::share_run}}) {
+      const Decision dec = ctx.decide(action, &owner);
+      may[key] = dec.allowed ? json(true) : json(dec.reason);
+    }
+    j["you_may"] = may;
+  }
   return jsonResponse(200, j);
 }
 
 Response deleteRun(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
+  const std::string cls = runClass(svc, id);
   if (!svc.runs.remove(id)) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+  auditEvent(svc, ctx, "run_delete", "run " + std::to_string(id), json::object(), true, cls);
   Response r;
   r.status = 204;
   r.contentType.clear();
@@ -159,6 +222,11 @@ Response patchRunParams(ApiServices& svc, RouteContext& ctx) {
                      "parameter '" + name + "' cannot change during a run (it sizes or initialises the controller); "
                      "set it when starting the run; tunable: " + join(tunable),
                      tunable);
+  if (live->meta.backend == "hardware" && svc.schedule) {
+    json asked = json::object();
+    for (const auto& [name, v] : values) asked[name] = v;
+    svc.schedule->checkGains(ctx.principal, asked);
+  }
   json applied = json::object();
   for (const auto& [name, v] : values) {
     const auto& spec = *ctrl::findSpec(specs, name);
@@ -167,6 +235,8 @@ Response patchRunParams(ApiServices& svc, RouteContext& ctx) {
       throw ApiError(409, "conflict", "too many pending gain changes; retry after the next control step");
     applied[name] = full;
   }
+  auditEvent(svc, ctx, "gain_change", "run " + std::to_string(id), {{"applied", applied}, {"t", live->snapshot(false).tEnd}},
+             true, live->meta.className);
   return jsonResponse(200, {{"applied", applied}});
 }
 
@@ -174,6 +244,8 @@ Response postRunStop(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
   if (auto live = svc.runs.find(id); live && !live->deleteRequested()) {
     live->run->requestStop();
+    auditEvent(svc, ctx, "run_stop", "run " + std::to_string(id), {{"backend", live->meta.backend}}, true,
+               live->meta.className);
     // Wait briefly for the loop to see it, so the answer carries the end status.
     for (int i = 0; i < 200 && !live->ended(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     return jsonResponse(200, {{"status", live->ended() ? live->final().status : std::string("stopping")}});
@@ -198,6 +270,26 @@ Response postRunConditions(ApiServices& svc, RouteContext& ctx) {
   full["params"] = p;
   auto ex = experimentOf(svc.lib, full, {});
   return jsonResponse(200, conditionsAnswer(ex));
+}
+
+Response getRunStream(ApiServices&, RouteContext& ctx) {
+  Response r = errorResponse(426, "upgrade_required",
+                             "/ws/runs/" + ctx.params.at("id") + " is a WebSocket stream; connect with a WebSocket client");
+  r.headers.emplace_back("Upgrade", "websocket");
+  return r;
+}
+
+Response patchRun(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  const json body = parseBody(ctx.req.body);
+  checkKeys(body, {"shared"});
+  if (!body.contains("shared") || !body["shared"].is_boolean())
+    throw ApiError(400, "bad_request", "send {\"shared\": true} or {\"shared\": false}");
+  const bool shared = body["shared"].get<bool>();
+  if (!svc.db.setShared(id, shared)) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+  auditEvent(svc, ctx, shared ? "run_share" : "run_unshare", "run " + std::to_string(id), json::object(), true,
+             runClass(svc, id));
+  return jsonResponse(200, {{"id", id}, {"shared", shared}});
 }
 
 }  // namespace rl::server

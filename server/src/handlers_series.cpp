@@ -3,6 +3,8 @@
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
+#include "robustlab/server/access.hpp"
+
 #include "robustlab/lab/output.hpp"
 #include "robustlab/server/frames.hpp"
 
@@ -33,6 +35,8 @@ std::vector<RunData> compareRuns(ApiServices& svc, RouteContext& ctx) {
     const auto res = std::from_chars(text.data(), text.data() + text.size(), id);
     if (res.ec != std::errc() || res.ptr != text.data() + text.size() || id <= 0)
       throw ApiError(400, "wrong_type", "ids: '" + text + "' is not a run id (a positive integer)");
+    // Each run of the comparison needs read_run on it (permissions.hpp).
+    requireRun(svc, ctx, Action::read_run, id);
     try {
       data.push_back(runData(svc, id, true));
     } catch (const ApiError& e) {

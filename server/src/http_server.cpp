@@ -42,8 +42,9 @@ std::string errorBody(const std::string& code, const std::string& detail) {
 // One WebSocket client of a run stream.
 class WsSession : public Subscriber, public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, RunManager& runs, long long runId)
-      : ws_(std::move(socket)), runs_(runs), runId_(runId) {}
+  // `ticket` lists the client as a watcher of the run while the session lives.
+  WsSession(tcp::socket&& socket, RunManager& runs, long long runId, std::shared_ptr<void> ticket)
+      : ws_(std::move(socket)), runs_(runs), runId_(runId), ticket_(std::move(ticket)) {}
 
   void start(http::request<http::string_body> req) {
     beast::get_lowest_layer(ws_).expires_never();
@@ -135,6 +136,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   websocket::stream<beast::tcp_stream> ws_;
   RunManager& runs_;
   long long runId_;
+  std::shared_ptr<void> ticket_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;
   bool writing_ = false, finishing_ = false, closing_ = false;
@@ -174,18 +176,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     auto req = parser_->release();
     if (websocket::is_upgrade(req)) return upgrade(std::move(req));
-    Request r;
-    r.method = std::string(req.method_string());
-    r.target = std::string(req.target());
+    Request r = apiRequest(req);
     r.body = std::move(req.body());
-    for (const auto& field : req) {
-      std::string name(field.name_string());
-      std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
-      r.headers[name] = std::string(field.value());
-    }
-    beast::error_code peerEc;
-    const auto peer = stream_.socket().remote_endpoint(peerEc);
-    if (!peerEc) r.remote = peer.address().to_string();
     const bool head = req.method() == http::verb::head;
     if (head) r.method = "GET";
     Response res = api_.handle(r);
@@ -204,14 +196,32 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     write(std::move(msg));
   }
 
+  // Method, target, lower-cased headers and the peer of a request, for the Api.
+  Request apiRequest(const http::request<http::string_body>& req) {
+    Request r;
+    r.method = std::string(req.method_string());
+    r.target = std::string(req.target());
+    for (const auto& field : req) {
+      std::string name(field.name_string());
+      std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
+      r.headers[name] = std::string(field.value());
+    }
+    beast::error_code peerEc;
+    const auto peer = stream_.socket().remote_endpoint(peerEc);
+    if (!peerEc) r.remote = peer.address().to_string();
+    return r;
+  }
+
   void upgrade(http::request<http::string_body> req) {
-    const auto id = api_.streamTarget(std::string(req.target()));
-    if (!id) return sendError(404, "not_found", "no such stream " + std::string(req.target()) + "; use /ws/runs/{id} of an existing run");
     const std::string origin(req[http::field::origin]);
     if (!origin.empty() && !originAllowed(origin, std::string(req[http::field::host])))
       return sendError(403, "forbidden", "WebSocket origin '" + origin + "' is not allowed; start labd with --allow-origin " + origin);
+    // The same cookie or token and the same guard as GET /ws/runs/{id}.
+    auto grant = api_.authorizeStream(apiRequest(req));
+    if (grant.refused) return write(toBeast(std::move(*grant.refused), req.version(), false));
     stream_.expires_never();
-    std::make_shared<WsSession>(stream_.release_socket(), runs_, *id)->start(std::move(req));
+    std::make_shared<WsSession>(stream_.release_socket(), runs_, grant.runId, std::move(grant.ticket))
+        ->start(std::move(req));
   }
 
   bool originAllowed(const std::string& origin, const std::string& host) const {

@@ -68,7 +68,10 @@ json summaryJson(const db::RunRecord& r) {
           {"ended_at", r.endedAt.empty() ? json() : json(r.endedAt)},
           {"t", r.tEnd},
           {"steps", r.steps},
-          {"samples", r.rows}};
+          {"samples", r.rows},
+          {"owner", r.owner.empty() ? json() : json(r.owner)},
+          {"class", r.className.empty() ? json() : json(r.className)},
+          {"shared", r.shared}};
 }
 
 json detailJson(const db::RunRecord& r) {

@@ -1,6 +1,7 @@
 // Thin client for labd's HTTP API (docs/api.md). All URLs root-absolute.
 import { apiErrorFrom } from './lib/errors';
 import type { HardwareStatus } from './lib/hardware';
+import type { HardwareSession, Me, MeUser } from './lib/session';
 import type {
   CompareResult,
   ConditionsResult,
@@ -11,6 +12,9 @@ import type {
   SeriesResult,
 } from './lib/types';
 
+/** Called when labd answers 401 (the session ended, or nobody signed in): the shell shows the sign-in page. */
+export const authEvents = { onUnauthorized: (): void => {} };
+
 async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
   const init: RequestInit = { method, headers: { Accept: 'application/json' } };
   if (body !== undefined) {
@@ -19,6 +23,7 @@ async function call<T>(method: string, url: string, body?: unknown): Promise<T> 
   }
   const res = await fetch(url, init);
   const text = await res.text();
+  if (res.status === 401 && !url.startsWith('/api/login')) authEvents.onUnauthorized();
   if (!res.ok) throw apiErrorFrom(res.status, text);
   if (res.status === 204 || text === '') return undefined as T;
   return JSON.parse(text) as T;
@@ -57,12 +62,49 @@ export const api = {
     p.set('max_points', String(maxPoints));
     return call<SeriesResult>('GET', `/api/runs/${id}/series?${p}`);
   },
-  hardware: () => call<HardwareStatus>('GET', '/api/hardware'),
+  hardware: () => call<HardwareStatus & { session?: HardwareSession }>('GET', '/api/hardware'),
   estop: () => call<{ stopped: boolean; run: number | null }>('POST', '/api/hardware/estop'),
+  me: () => call<Me>('GET', '/api/me'),
+  login: (user: string, password: string) => call<{ user: MeUser; expires_at: string }>('POST', '/api/login', { user, password }),
+  logout: () => call<void>('POST', '/api/logout'),
+  share: (id: number, shared: boolean) => call<{ id: number; shared: boolean }>('PATCH', `/api/runs/${id}`, { shared }),
+  slots: (from?: string, to?: string) => {
+    const p = new URLSearchParams();
+    if (from) p.set('from', from);
+    if (to) p.set('to', to);
+    return call<SlotsAnswer>('GET', `/api/slots?${p}`);
+  },
+  publishSlots: (from: string, to: string, lengthMinutes: number, cls?: string | null) =>
+    call<{ slots: Slot[] }>('POST', '/api/slots', { from, to, length_minutes: lengthMinutes, ...(cls ? { class: cls } : {}) }),
+  deleteSlot: (id: number) => call<void>('DELETE', `/api/slots/${id}`),
+  book: (id: number) => call<Slot>('POST', `/api/slots/${id}/booking`),
+  cancelBooking: (id: number) => call<void>('DELETE', `/api/slots/${id}/booking`),
+  joinQueue: () => call<{ position: number | null; slot: Slot | null }>('POST', '/api/hardware/queue'),
+  leaveQueue: () => call<void>('DELETE', '/api/hardware/queue'),
   compare: (ids: number[], maxPoints = 2000) => call<CompareResult>('GET', `/api/compare?ids=${ids.join(',')}&max_points=${maxPoints}`),
 };
 
+export interface Slot {
+  id: number;
+  start: string;
+  end: string;
+  class: string | null;
+  state: 'past' | 'now' | 'upcoming';
+  holder: { name: string; display_name: string } | null;
+  mine: boolean;
+  created_by: string;
+}
+
+export interface SlotsAnswer {
+  now: string;
+  slots: Slot[];
+  queue: { position: number; name: string; display_name: string; since: string; mine: boolean }[];
+  max_bookings: number;
+  you: { book: boolean; manage: boolean };
+}
+
 export const links = {
+  auditCsv: () => '/api/audit.csv',
   csv: (id: number) => `/api/runs/${id}/export.csv`,
   json: (id: number) => `/api/runs/${id}/export.json`,
   report: (id: number) => `/api/runs/${id}/report.html`,

@@ -2,9 +2,11 @@
 // hash router (app/router.ts).
 import 'uplot/dist/uPlot.min.css';
 import './style.css';
-import { api } from './api';
+import { api, authEvents } from './api';
 import { resolve } from './app/router';
+import { session } from './app/session';
 import { makeViews } from './app/views';
+import { needsSignIn, whoText } from './lib/session';
 import { h } from './ui/dom';
 import { HardwareBar } from './ui/hardware';
 
@@ -29,11 +31,43 @@ async function main(): Promise<void> {
     toggleTheme();
     for (const v of views.table) v.onTheme?.();
   });
-  const header = h('header', { class: 'topbar' }, h('span', { class: 'brand' }, h('span', { class: 'logo', 'aria-hidden': 'true' }, '∿'), 'RobustLab'), h('nav', { 'aria-label': 'Views' }, tabs), h('span', { class: 'spacer' }), health, themeBtn);
+  // Who is signed in (accounts), or the single-user notice.
+  const who = h('span', { class: 'who', id: 'who', 'data-testid': 'who' });
+  const signOut = h('button', { type: 'button', class: 'btn btn-sm', id: 'signout', hidden: true }, 'Sign out');
+  const notice = h('div', { class: 'mode-notice', id: 'mode-notice', role: 'note', hidden: true });
+  signOut.addEventListener('click', async () => {
+    await api.logout().catch(() => {});
+    await session.load();
+    location.hash = '#/signin';
+  });
+  const renderWho = () => {
+    const me = session.me;
+    who.textContent = whoText(me);
+    who.dataset.user = me?.user?.name ?? '';
+    who.dataset.role = me?.user?.role ?? (me?.mode === 'single-user' ? 'local' : '');
+    signOut.hidden = !me?.user;
+    notice.hidden = me?.mode !== 'single-user';
+    notice.textContent = me?.notice ?? '';
+    for (const t of tabs) if (t.dataset.tab === 'bookings') t.hidden = me?.mode !== 'accounts' || !me?.user;
+  };
+  session.onChange(renderWho);
+  const header = h('header', { class: 'topbar' }, h('span', { class: 'brand' }, h('span', { class: 'logo', 'aria-hidden': 'true' }, '∿'), 'RobustLab'), h('nav', { 'aria-label': 'Views' }, tabs), h('span', { class: 'spacer' }), who, signOut, health, themeBtn);
   const app = document.getElementById('app')!;
   const hardware = new HardwareBar();
   hardware.onPresence = (present) => views.live.setHardwarePresent(present);
-  app.append(header, hardware.el, h('main', { class: 'views', id: 'main' }, views.table.map((v) => v.el)));
+  hardware.onSession = (s) => views.live.setHardwareSession(s);
+  app.append(header, notice, hardware.el, h('main', { class: 'views', id: 'main' }, views.table.map((v) => v.el)));
+  await session.load();
+  authEvents.onUnauthorized = () => {
+    if (!location.hash.startsWith('#/signin')) {
+      void session.load().then(() => {
+        if (needsSignIn(session.me)) location.hash = `#/signin?next=${encodeURIComponent(location.hash || '#/live')}`;
+      });
+    }
+  };
+  views.signin.onSignedIn = async () => {
+    for (const v of views.table) await v.init?.();
+  };
 
   const pollHealth = async () => {
     try {
@@ -48,10 +82,14 @@ async function main(): Promise<void> {
   void pollHealth();
   setInterval(pollHealth, 5000);
 
-  for (const v of views.table) await v.init?.();
+  if (!needsSignIn(session.me)) for (const v of views.table) await v.init?.();
   hardware.start();
 
   const route = () => {
+    if (needsSignIn(session.me) && !location.hash.startsWith('#/signin')) {
+      location.hash = `#/signin?next=${encodeURIComponent(location.hash || '#/live')}`;
+      return;
+    }
     const { view, match } = resolve(views.table, location.hash);
     for (const v of views.table) v.el.hidden = v !== view;
     for (const t of tabs) {

@@ -1,14 +1,18 @@
 // The view table: one row per page of the dashboard (see app/router.ts). New pages — sign-in
 // and booking (accounts), exercises, studies — add a module and a row here.
+import { BookingsView } from '../ui/bookings';
 import { CompareView } from '../ui/compare';
 import { HistoryView } from '../ui/history';
 import { LiveView } from '../ui/live/view';
+import { SignInView } from '../ui/signin';
 import { navigate, type ViewModule } from './router';
 
 export interface Views {
   live: LiveView;
   history: HistoryView;
   compare: CompareView;
+  signin: SignInView;
+  bookings: BookingsView;
   table: ViewModule[];
 }
 
@@ -16,6 +20,8 @@ export function makeViews(): Views {
   const live = new LiveView();
   const history = new HistoryView();
   const compare = new CompareView();
+  const signin = new SignInView();
+  const bookings = new BookingsView();
   history.onOpen = (id) => navigate(`#/run/${id}`);
   history.onCompare = (ids) => navigate(`#/compare?ids=${ids.join(',')}`);
   const table: ViewModule[] = [
@@ -45,6 +51,8 @@ export function makeViews(): Views {
       },
       onTheme: () => compare.onTheme(),
     },
+    { id: 'bookings', label: 'Bookings', el: bookings.el, show: () => bookings.load() },
+    { id: 'signin', el: signin.el, show: (m) => signin.show(m.query.get('next')) },
   ];
-  return { live, history, compare, table };
+  return { live, history, compare, signin, bookings, table };
 }

@@ -5,6 +5,8 @@ export interface HistoryFilters {
   scenario?: string;
   controller?: string;
   status?: string;
+  /** a user name: that user's runs (accounts) */
+  owner?: string;
   /** inclusive local dates "YYYY-MM-DD" */
   from?: string;
   to?: string;
@@ -25,6 +27,7 @@ export function historyQuery(f: HistoryFilters): string {
   if (f.scenario) p.set('scenario', f.scenario);
   if (f.controller) p.set('controller', f.controller);
   if (f.status) p.set('status', f.status);
+  if (f.owner) p.set('owner', f.owner);
   const dated = !!(f.from || f.to);
   p.set('limit', String(dated ? DATED_LIMIT : Math.min(f.limit ?? 50, DATED_LIMIT)));
   p.set('offset', String(dated ? 0 : f.offset ?? 0));

@@ -92,6 +92,12 @@ export interface RunSummary {
   samples?: number;
   /** "sim" or "hardware" (absent from older servers: simulation). */
   backend?: 'sim' | 'hardware' | string;
+  /** who started it (null: single-user mode or before accounts), their class, shared with everyone signed in */
+  owner?: string | null;
+  class?: string | null;
+  shared?: boolean;
+  /** what the asker may do with the run: true, or the reason it is refused (accounts) */
+  you_may?: Record<'control' | 'delete' | 'share', true | string>;
 }
 
 export interface RunEvent {
@@ -121,6 +127,8 @@ export interface RunDetail extends RunSummary {
   params: Record<string, number[]>;
   /** gains with every event applied (newer labd) */
   params_now?: Record<string, number[]>;
+  /** what the asker may do with the run: true, or the reason it is refused */
+  you_may?: Record<'control' | 'delete' | 'share', true | string>;
   stored?: boolean;
   events: RunEvent[];
   metrics: JointMetrics[] | null;

@@ -4,6 +4,7 @@
 import { api } from '../api';
 import { errorMessage } from '../lib/errors';
 import { armStateText, hardwarePresent, healthItems, type HardwareStatus } from '../lib/hardware';
+import { sentence, sessionText, watchersText, type HardwareSession } from '../lib/session';
 import { clear, h, toast } from './dom';
 
 export class HardwareBar {
@@ -12,6 +13,12 @@ export class HardwareBar {
   onPresence: (present: boolean) => void = () => {};
   private state = h('span', { class: 'hw-state', id: 'hw-state' });
   private health = h('span', { class: 'hw-health', id: 'hw-health', 'aria-label': 'Bus health' });
+  // Hardware sessions (accounts): who drives, time left, the next holder, who watches.
+  private driver = h('span', { class: 'hw-driver', id: 'hw-driver', 'aria-live': 'polite' });
+  private watchers = h('span', { class: 'hw-watchers muted', id: 'hw-watchers' });
+  private estopReason = h('span', { class: 'hw-estop-reason muted', id: 'estop-reason' });
+  /** Called after each poll with the hardware session (null without accounts or arm). */
+  onSession: (s: HardwareSession | null) => void = () => {};
   private estopBtn = h(
     'button',
     { type: 'button', class: 'btn estop', id: 'estop', 'aria-keyshortcuts': 'Control+Shift+Space', title: 'Emergency stop: torque off on every servo and stop the run (Ctrl+Shift+Space)' },
@@ -20,11 +27,11 @@ export class HardwareBar {
   private timer: ReturnType<typeof setInterval> | null = null;
 
   constructor() {
-    this.el = h('section', { class: 'hwbar', id: 'hwbar', role: 'region', 'aria-label': 'Hardware', hidden: true }, h('span', { class: 'hw-title' }, 'Hardware'), this.state, this.health, h('span', { class: 'spacer' }), this.estopBtn);
+    this.el = h('section', { class: 'hwbar', id: 'hwbar', role: 'region', 'aria-label': 'Hardware', hidden: true }, h('span', { class: 'hw-title' }, 'Hardware'), this.state, this.driver, this.watchers, this.health, h('span', { class: 'spacer' }), this.estopReason, this.estopBtn);
     this.estopBtn.addEventListener('click', () => void this.estop());
     // A keyboard shortcut from anywhere on the page while the arm is present.
     document.addEventListener('keydown', (e) => {
-      if (!this.el.hidden && e.ctrlKey && e.shiftKey && e.code === 'Space') {
+      if (!this.el.hidden && !this.estopBtn.disabled && e.ctrlKey && e.shiftKey && e.code === 'Space') {
         e.preventDefault();
         void this.estop();
       }
@@ -37,7 +44,7 @@ export class HardwareBar {
   }
 
   private async poll(): Promise<void> {
-    let s: HardwareStatus | null = null;
+    let s: (HardwareStatus & { session?: HardwareSession }) | null = null;
     try {
       s = await api.hardware();
     } catch {
@@ -52,6 +59,17 @@ export class HardwareBar {
         this.health,
         healthItems(s).map((i) => h('span', { class: `hw-item${i.warn ? ' warn' : ''}`, 'data-key': i.key }, h('span', { class: 'muted' }, `${i.label} `), i.text)),
       );
+      const ses = s.session ?? null;
+      this.driver.textContent = sessionText(ses);
+      this.driver.dataset.driver = ses?.driver?.name ?? '';
+      this.watchers.textContent = watchersText(ses);
+      const refused = ses && !ses.you.estop.allowed ? sentence(ses.you.estop.reason ?? '') : '';
+      this.estopBtn.disabled = !!refused;
+      this.estopBtn.title = refused || 'Emergency stop: torque off on every servo and stop the run (Ctrl+Shift+Space)';
+      this.estopReason.textContent = refused;
+      this.onSession(ses);
+    } else {
+      this.onSession(null);
     }
     this.onPresence(present);
   }

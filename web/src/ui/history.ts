@@ -5,6 +5,7 @@ import { errorMessage } from '../lib/errors';
 import { filterByDate, historyQuery, pageText, type HistoryFilters } from '../lib/filters';
 import { fmtDate, fmtNum } from '../lib/format';
 import type { ControllerInfo, RunSummary, Scenario } from '../lib/types';
+import { runRefusal } from '../lib/session';
 import { exportLinks, statusBadge } from './common';
 import { clear, confirmDialog, h, toast } from './dom';
 
@@ -22,6 +23,7 @@ export class HistoryView {
   private statusSel = h('select', { id: 'f-status', 'data-filter': 'status' });
   private fromIn = h('input', { type: 'date', id: 'f-from', 'data-filter': 'from' });
   private toIn = h('input', { type: 'date', id: 'f-to', 'data-filter': 'to' });
+  private ownerIn = h('input', { type: 'search', id: 'f-owner', 'data-filter': 'owner', placeholder: 'anyone', size: 10, 'aria-label': 'user' });
   private tableEl = h('div', { class: 'history-table', id: 'history-table' });
   private pageInfo = h('span', { class: 'muted', id: 'page-info' });
   private prevBtn = h('button', { type: 'button', class: 'btn btn-sm' }, '‹ newer');
@@ -45,6 +47,7 @@ export class HistoryView {
         h('label', null, 'status ', this.statusSel),
         h('label', null, 'from ', this.fromIn),
         h('label', null, 'to ', this.toIn),
+        h('label', null, 'user ', this.ownerIn),
         clearBtn,
         refresh,
         h('span', { class: 'spacer' }),
@@ -53,7 +56,7 @@ export class HistoryView {
       this.tableEl,
       h('div', { class: 'pager' }, this.prevBtn, this.pageInfo, this.nextBtn),
     );
-    for (const el of [this.scenarioSel, this.controllerSel, this.statusSel, this.fromIn, this.toIn])
+    for (const el of [this.scenarioSel, this.controllerSel, this.statusSel, this.fromIn, this.toIn, this.ownerIn])
       el.addEventListener('change', () => {
         this.readFilters();
         this.filters.offset = 0;
@@ -91,6 +94,7 @@ export class HistoryView {
     this.filters.status = this.statusSel.value || undefined;
     this.filters.from = this.fromIn.value || undefined;
     this.filters.to = this.toIn.value || undefined;
+    this.filters.owner = this.ownerIn.value.trim() || undefined;
   }
 
   private writeFilters(): void {
@@ -99,6 +103,7 @@ export class HistoryView {
     this.statusSel.value = this.filters.status ?? '';
     this.fromIn.value = this.filters.from ?? '';
     this.toIn.value = this.filters.to ?? '';
+    this.ownerIn.value = this.filters.owner ?? '';
   }
 
   private updateCompareBtn(): void {
@@ -137,7 +142,7 @@ export class HistoryView {
     this.prevBtn.disabled = off === 0;
     this.nextBtn.disabled = off + runs.length >= total;
     if (runs.length === 0) {
-      const filtered = !!(f.scenario || f.controller || f.status || f.from || f.to);
+      const filtered = !!(f.scenario || f.controller || f.status || f.from || f.to || f.owner);
       clear(this.tableEl, h('div', { class: 'empty-state' }, h('h2', null, filtered ? 'No runs match these filters' : 'No runs yet'), h('p', null, filtered ? 'Clear or widen the filters.' : 'Start a run from the Live view; it will be listed here.')));
       this.updateCompareBtn();
       return;
@@ -150,7 +155,7 @@ export class HistoryView {
         h(
           'thead',
           null,
-          h('tr', null, ['', 'id', 'created', 'scenario', 'controller', 'status', 'mode', 't / duration', 'steps', 'export', ''].map((c) => h('th', { scope: 'col' }, c))),
+          h('tr', null, ['', 'id', 'created', 'owner', 'scenario', 'controller', 'status', 'mode', 't / duration', 'steps', 'export', ''].map((c) => h('th', { scope: 'col' }, c))),
         ),
         h('tbody', null, runs.map((r) => this.row(r))),
       ),
@@ -167,7 +172,8 @@ export class HistoryView {
     });
     const open = h('button', { type: 'button', class: 'btn btn-sm', 'data-open': String(r.id) }, 'open');
     open.addEventListener('click', () => this.onOpen(r.id));
-    const del = h('button', { type: 'button', class: 'btn btn-sm btn-danger-ghost', 'data-delete': String(r.id), 'aria-label': `Delete run ${r.id}` }, 'delete');
+    const delRefused = runRefusal(r.you_may, 'delete');
+    const del = h('button', { type: 'button', class: 'btn btn-sm btn-danger-ghost', 'data-delete': String(r.id), 'aria-label': `Delete run ${r.id}`, disabled: !!delRefused, title: delRefused ?? '' }, 'delete');
     del.addEventListener('click', async () => {
       const ok = await confirmDialog(`Delete run ${r.id}?`, h('p', null, `${r.scenario} · ${r.controller} · ${r.status}. Its samples, events and metrics are removed for good.${r.status === 'running' ? ' The run is stopped first.' : ''}`), 'Delete', true);
       if (!ok) return;
@@ -186,6 +192,7 @@ export class HistoryView {
       h('td', null, cb),
       h('td', { class: 'num' }, String(r.id)),
       h('td', null, fmtDate(r.created_at)),
+      h('td', { class: 'owner', 'data-owner': r.owner ?? '' }, r.owner ? `${r.owner}${r.shared ? ' · shared' : ''}` : h('span', { class: 'muted' }, '—')),
       h('td', null, r.scenario),
       h('td', null, r.controller),
       h('td', null, statusBadge(r.status)),

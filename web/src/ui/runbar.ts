@@ -15,6 +15,8 @@ export interface RunBarState {
   running: boolean;
   /** why Start is not possible right now, or null */
   blocked: string | null;
+  /** why this user may not stop (or change) the run on screen, or null (accounts) */
+  stopRefused?: string | null;
   canRunAgain: boolean;
   cause: string;
   readout: string;
@@ -73,10 +75,12 @@ export class RunBar {
   render(s: RunBarState): void {
     this.startBtn.disabled = s.running || !!s.blocked;
     this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
-    this.stopBtn.disabled = !s.running;
+    this.stopBtn.disabled = !s.running || !!s.stopRefused;
+    this.stopBtn.title = s.stopRefused ?? 'Stop the run (Ctrl+.)';
     this.againBtn.hidden = !s.canRunAgain;
-    this.blocked.textContent = s.blocked ?? '';
-    this.blocked.hidden = !s.blocked;
+    const note = s.blocked ?? (s.running && s.stopRefused ? s.stopRefused : null);
+    this.blocked.textContent = note ?? '';
+    this.blocked.hidden = !note;
     const sum = s.summary;
     if (s.id === null) {
       clear(this.info, h('span', { class: 'muted' }, 'No run yet'));
@@ -89,6 +93,7 @@ export class RunBar {
         statusBadge(s.status),
         sum ? h('span', { class: 'muted run-what' }, `${sum.scenario} · ${sum.controller} · ${sum.mode === 'fast' ? 'fast' : `real time ×${fmtNum(sum.speed)}`}`) : null,
         sum ? h('span', { class: `badge backend-badge ${sum.backend === 'hardware' ? 'hw' : ''}`, 'data-backend': sum.backend ?? 'sim', title: 'Backend the run ran on' }, backendLabel(sum.backend)) : null,
+        sum?.owner ? h('span', { class: 'run-owner muted', id: 'run-owner', 'data-owner': sum.owner, title: 'Who started the run' }, `by ${sum.owner}${sum.shared ? ' · shared' : ''}`) : null,
         s.cause ? h('span', { class: 'muted cause', title: s.cause }, s.cause) : null,
       );
       this.time.textContent = `${s.t.toFixed(2)} / ${fmtNum(s.duration)} s`;

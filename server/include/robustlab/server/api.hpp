@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@ class HardwareBackend;
 
 namespace rl::server {
 
+class Access;
+class ArmSchedule;
+
 // What the handlers work with.
 struct ApiServices {
   const lab::ScenarioLibrary& lib;
@@ -29,6 +33,8 @@ struct ApiServices {
   db::Database& db;
   std::filesystem::path webDir;
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
+  Access* access = nullptr;  // accounts, sessions, the calendar (access.hpp); null: no accounts
+  ArmSchedule* schedule = nullptr;  // hardware sessions (arm_schedule.hpp); null: no rules beyond the table
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
@@ -45,6 +51,17 @@ class Api {
 
   // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
   std::optional<long long> streamTarget(const std::string& target);
+
+  // A WebSocket upgrade, decided like a request to the route GET /ws/runs/{id}
+  // (the same cookie or token, the same guard): either `refused` (401, 403, 404)
+  // or the run to stream and a presence ticket that lists the asker as a
+  // watcher for as long as the transport keeps it.
+  struct StreamGrant {
+    std::optional<Response> refused;
+    long long runId = 0;
+    std::shared_ptr<void> ticket;
+  };
+  StreamGrant authorizeStream(const Request& request) noexcept;
 
   // Replaces the guard (default: everything allowed, the single-user mode).
   void setGuard(Guard guard) { guard_ = std::move(guard); }

@@ -30,17 +30,31 @@ struct RouteContext {
   // the arm needs start_hardware besides start_run). Set by the guard; unset
   // means everything is allowed (single-user mode).
   std::function<bool(Action)> may;
+  // Who is asking (set by the guard; the local user in single-user mode).
+  // Handlers that need the current user read it here: principal.id, .name,
+  // .displayName, .role, .className, .signedIn().
+  Principal principal;
+  // The permission table's decisions for this asker (set by the guard; null:
+  // everything allowed).
+  const Authorizer* authz = nullptr;
 
   // The path parameter `name` as a positive integer; ApiError 404 otherwise.
   long long idParam(const std::string& name = "id") const;
-  // ApiError 403 "forbidden" unless may(action).
+  // ApiError 403 "forbidden" (401 when not signed in) unless may(action).
   void require(Action action) const;
+  // The table's decision on `action` over a resource owned as `owner` (a run
+  // of a listing, each run of a comparison…), or with no resource.
+  Decision decide(Action action, const ResourceOwner* owner = nullptr) const;
+  bool mayOn(Action action, const ResourceOwner& owner) const { return decide(action, &owner).allowed; }
+  // ApiError 403 / 401 with the table's reason unless mayOn(action, owner).
+  void requireOn(Action action, const ResourceOwner& owner) const;
 };
 
 using Handler = Response (*)(ApiServices&, RouteContext&);
 
-// What a route's {id} names, so that the guard can check ownership.
-enum class Resource { none, run };
+// What a route's {id} (or {name}) names, so that the guard can check the
+// asker's relation to it (permissions.hpp).
+enum class Resource { none, run, user, token, slot };
 
 struct Route {
   std::string_view method;   // "GET", "POST", "PATCH", "DELETE"

@@ -60,6 +60,8 @@ export class RunOptions {
   readonly el: HTMLElement;
   hardwarePresent = false;
   running = false;
+  /** why this user may not drive the arm now (accounts: no slot under way…), or null */
+  driveRefusal: string | null = null;
 
   constructor() {
     this.el = h(
@@ -81,7 +83,13 @@ export class RunOptions {
       this.speedIn.value = '1';
     }
     for (const el of [this.modeRealtime, this.durationIn, this.seedIn, this.idealIn, this.backendSim]) el.disabled = this.running;
-    this.backendHw.disabled = this.running || !this.hardwarePresent;
+    this.backendHw.disabled = this.running || !this.hardwarePresent || !!this.driveRefusal;
+    if (this.driveRefusal && this.backendHw.checked && !this.running) this.backendSim.checked = true;
+    this.backendHw.title = this.driveRefusal ?? '';
+    if (this.hardwarePresent) {
+      this.backendNote.hidden = !this.driveRefusal;
+      this.backendNote.textContent = this.driveRefusal ?? '';
+    }
     this.modeFast.disabled = hw || this.running;
     this.speedIn.disabled = this.modeFast.checked || hw || this.running;
   }

@@ -6,6 +6,8 @@ import { failing, needsConfirmation } from '../../lib/conditions';
 import { ApiError, errorMessage } from '../../lib/errors';
 import { markerEvents, plantChanges } from '../../lib/markers';
 import { plainWords } from '../../lib/plain';
+import { runRefusal, sentence, type HardwareSession } from '../../lib/session';
+import { session } from '../../app/session';
 import { applyChoice, channelInfos, choiceKey, defaultPlots, parseChoice, phasePortrait, slidingSlope, taskPath, type PlotChoice, type XYPlotDef } from '../../lib/plotdefs';
 import { runAgainRequest, type StartBody } from '../../lib/runagain';
 import { initialValues, type ParamValues } from '../../lib/schema';
@@ -142,6 +144,15 @@ export class LiveView {
 
   onTheme(): void {
     this.applyPlots();
+  }
+
+  /** The hardware session of the strip: whether this user may drive the arm now, and why not. */
+  setHardwareSession(s: HardwareSession | null): void {
+    const refusal = s && !s.you.drive.allowed ? sentence(s.you.drive.reason ?? 'You may not drive the arm now.') : null;
+    if (refusal === this.options.driveRefusal) return;
+    this.options.driveRefusal = refusal;
+    this.options.sync();
+    this.renderBar();
   }
 
   setHardwarePresent(present: boolean): void {
@@ -394,6 +405,7 @@ export class LiveView {
     run.t = Math.max(run.t, d.t ?? 0);
     run.joints = d.joints ?? run.joints;
     this.renderRun();
+    this.renderBar();
   }
 
   private attachLive(id: number, duration: number, ideal: boolean): void {
@@ -520,8 +532,16 @@ export class LiveView {
     this.options.running = this.isRunning;
     this.options.sync();
     for (const el of [this.scenarioSel, this.controllerSel]) el.disabled = this.isRunning;
-    const blocked = !this.controller ? 'Pick a controller first.' : this.params.state.blockReason();
-    this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, canRunAgain: !!run?.detail && !this.isRunning, cause: run?.cause ?? '', readout: this.readoutText() });
+    const blocked = session.refusal('start_run') ?? (!this.controller ? 'Pick a controller first.' : this.params.state.blockReason());
+    // Another's run: its gains and Stop are not this user's to use (the reason is shown).
+    const stopRefused = runRefusal(run?.detail?.you_may, 'control');
+    if (stopRefused && this.isRunning) {
+      for (const e of this.params.el.querySelectorAll<HTMLInputElement | HTMLButtonElement>('input, button, select')) e.disabled = true;
+      this.params.el.title = stopRefused;
+    } else {
+      this.params.el.title = '';
+    }
+    this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, stopRefused, canRunAgain: !!run?.detail && !this.isRunning && !session.refusal('start_run'), cause: run?.cause ?? '', readout: this.readoutText() });
     document.title = run ? `Run #${run.id} · ${run.status} — RobustLab` : 'RobustLab';
   }
 
