@@ -2,6 +2,7 @@
 # Installs what RobustLab needs on a Debian machine (only what is missing),
 # then configures and builds it. Idempotent; safe to run before every command.
 #   scripts/bootstrap.sh [--with-browser]   (--with-browser adds Debian's chromium for the e2e tests)
+#   scripts/bootstrap.sh --deps-only        (only the packages: docker/Dockerfile's build stage)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,6 +28,7 @@ if ! command -v npm >/dev/null; then
   if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq npm >/dev/null
 fi
+if [[ "${1:-}" == "--deps-only" ]]; then exit 0; fi
 
 # The dashboard (web/): npm packages from the lock file, then the static build.
 if [[ -f web/package.json ]]; then
