@@ -10,6 +10,7 @@
 #   NODE_VERSION  Node.js for the dashboard build when the base's own is older than 20 (Debian 12
 #                 ships 18; the dashboard's Vite needs 20.19 or newer)
 #   REVISION      the source revision (git describe), recorded in the image's labels and environment
+#   EXTRA_CA_CERTS  PEM certificates for npm to trust behind a TLS-inspecting proxy (build stage only)
 ARG BASE=debian:bookworm-slim
 
 # ---------------------------------------------------------------------------------------------
@@ -24,18 +25,24 @@ RUN scripts/bootstrap.sh --deps-only
 # The dashboard: web/dist.
 FROM toolchain AS web
 ARG NODE_VERSION=20.20.2
+# EXTRA_CA_CERTS: PEM certificates npm should trust besides the usual ones (a network whose proxy
+# inspects TLS; docker/test.sh passes the host's /usr/local/share/ca-certificates/*.crt).
+ARG EXTRA_CA_CERTS=""
+COPY web/package.json web/package-lock.json web/
 # Node.js 20 from the npm registry's node-linux-<arch> package (the official build) when the
-# base's Node.js is too old for Vite.
-RUN if ! node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 20 ? 0 : 1)'; then \
+# base's Node.js is too old for Vite; then the dashboard's packages from its lock file.
+RUN set -eu; \
+    if [ -n "$EXTRA_CA_CERTS" ]; then printf '%s\n' "$EXTRA_CA_CERTS" > /opt/extra-ca.pem; export NODE_EXTRA_CA_CERTS=/opt/extra-ca.pem; fi; \
+    if ! node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 20 ? 0 : 1)'; then \
       case "$(dpkg --print-architecture)" in amd64) arch=x64 ;; arm64) arch=arm64 ;; \
         *) echo "no Node.js $NODE_VERSION package for $(dpkg --print-architecture)" >&2; exit 1 ;; esac; \
-      npm install --global --prefix /opt/node --no-audit --no-fund --loglevel=error "node-linux-$arch@$NODE_VERSION" && \
-      ln -s "/opt/node/lib/node_modules/node-linux-$arch/bin/node" /usr/local/bin/node; \
-    fi && node --version
-COPY web/package.json web/package-lock.json web/
-RUN cd web && npm ci --no-audit --no-fund --loglevel=error
+      npm install --global --prefix /opt/node --no-audit --no-fund --loglevel=error "node-linux-$arch@$NODE_VERSION"; \
+      ln -s "/opt/node/lib/node_modules/node-linux-$arch/bin/node" /usr/local/bin/node; hash -r; \
+    fi; \
+    echo "Node.js $(node --version)"; \
+    cd web && npm ci --no-audit --no-fund --loglevel=error
 COPY web/ web/
-RUN cd web && npm run --silent build
+RUN cd web && echo "building the dashboard with Node.js $(node --version)" && npm run --silent build
 
 # ---------------------------------------------------------------------------------------------
 # labd and labctl, built in /opt/robustlab so that their compiled-in defaults (presets, robot
@@ -80,7 +87,8 @@ RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends $(cat /tmp/runtime-packages.txt) sqlite3 >/dev/null \
  && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/log/apt /var/log/dpkg.log /tmp/runtime-packages.txt
 # The service user: not root; in dialout for the arm's serial adapter.
-RUN useradd --system --uid 10001 --user-group --groups dialout --home-dir /var/lib/robustlab --no-create-home \
+RUN groupadd --gid 10001 robustlab \
+ && useradd --uid 10001 --gid robustlab --groups dialout --home-dir /var/lib/robustlab --no-create-home \
       --shell /usr/sbin/nologin robustlab \
  && install -d -o robustlab -g robustlab -m 0750 /var/lib/robustlab
 COPY --from=build /stage/ /

@@ -23,6 +23,8 @@ services:
       - "8080:8080"
     volumes:
       - robustlab-data:/var/lib/robustlab
+      # - ./cool_arm.json:/etc/robustlab/cool_arm.json:ro  # the real arm: its calibrated configuration
+      # - ./tls:/etc/robustlab/tls:ro                      # TLS in labd: fullchain.pem, privkey.pem (readable by uid 10001)
     # labd stops running runs and stores them on SIGTERM before it exits.
     stop_grace_period: 30s
     # The image's command, with every option spelled out so that the ones below can be added:
@@ -34,25 +36,22 @@ services:
       - --web=/opt/robustlab/web/dist
       # The real arm (with devices: and group_add: below):
       # - --hardware=/dev/ttyUSB0
-      # - --arm-config=/etc/robustlab/cool_arm.json      # a calibrated copy (volume below)
+      # - --arm-config=/etc/robustlab/cool_arm.json      # its calibrated configuration (volume above)
       # The camera (the camera service below), relayed to signed-in users only:
       # - --camera=http://camera:8081/stream
-      # TLS in labd itself (the tls volume below; then browse https://HOST:8080/):
+      # TLS in labd itself (the tls volume above; then browse https://HOST:8080/):
       # - --tls-cert=/etc/robustlab/tls/fullchain.pem
       # - --tls-key=/etc/robustlab/tls/privkey.pem
 
-    # --- The real arm: the USB serial adapter (USB2Dynamixel / U2D2) ------------------------------
-    # A stable name for the adapter: ls -l /dev/serial/by-id/ on the host.
+    # --- The real arm: the USB serial adapter (USB2Dynamixel / U2D2), with the --hardware option and
+    # the cool_arm.json volume above. A stable name for the adapter: ls -l /dev/serial/by-id/ on the host.
     # devices:
     #   - /dev/serial/by-id/usb-FTDI_USB__-__Serial_Converter_XXXXXXXX-if00-port0:/dev/ttyUSB0
     # group_add:
     #   - dialout    # the container's dialout (20); if the host's device has another group, its
     #                # number instead: stat -c %g /dev/ttyUSB0
-    # volumes:       # (add to the list above)
-    #   - ./cool_arm.json:/etc/robustlab/cool_arm.json:ro
 
-    # --- TLS with certificate files in labd (add to the volumes above) ----------------------------
-    #   - ./tls:/etc/robustlab/tls:ro     # fullchain.pem, privkey.pem readable by uid 10001
+    # --- TLS with certificate files in labd (the tls volume and the options above) ------------------
     # The image's HEALTHCHECK speaks plain HTTP; with labd serving HTTPS only, turn it off:
     # healthcheck:
     #   disable: true
@@ -60,6 +59,7 @@ services:
   # --- The camera: ustreamer (Debian's package) serving MJPEG to labd on the compose network -------
   # camera:
   #   build:
+  #     context: .
   #     dockerfile_inline: |
   #       FROM debian:bookworm-slim
   #       RUN apt-get update && apt-get install -y --no-install-recommends ustreamer && rm -rf /var/lib/apt/lists/*

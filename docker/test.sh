@@ -101,7 +101,8 @@ Suites: bookworm-security
 Components: main
 Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 EOF
-  tar -C "$r" -c . | $engine import --change 'CMD ["/bin/bash"]' - "$local_base" >/dev/null
+  tar -C "$r" -c . | $engine import --change 'CMD ["/bin/bash"]' - "$local_base" >"$dir/import.log" 2>&1 ||
+    { cat "$dir/import.log" >&2; rm -rf "$dir"; die "$engine import failed"; }
   rm -rf "$dir"
   say "made $local_base ($($engine image inspect --format '{{.Size}}' "$local_base" | awk '{printf "%.0f MB", $1/1e6}'))"
 }
@@ -125,6 +126,14 @@ build_args=(build -f docker/Dockerfile -t "$image" --build-arg "BASE=$base" --bu
 # podman: the Docker image format keeps HEALTHCHECK (OCI images have no such field); chroot
 # isolation builds where podman's default runtime cannot start containers.
 if [[ $engine == podman ]]; then build_args+=(--format docker --isolation "${BUILDAH_ISOLATION:-chroot}" --jobs 2); fi
+# Certificates this machine trusts locally (a proxy that inspects TLS): npm in the build needs them.
+shopt -s nullglob
+local_cas=(/usr/local/share/ca-certificates/*.crt)
+shopt -u nullglob
+if ((${#local_cas[@]})); then
+  build_args+=(--build-arg "EXTRA_CA_CERTS=$(cat "${local_cas[@]}")")
+  say "passing ${#local_cas[@]} local CA certificate(s) from /usr/local/share/ca-certificates to the build (for npm)"
+fi
 mkdir -p build
 build_log=build/docker-build.log
 say "building $image (revision $revision; compiles labd and labctl: long on 2 cores; log: $build_log)"
@@ -152,7 +161,7 @@ cleanup() {
     $engine rm -f "$name" >/dev/null 2>&1
     $engine volume rm -f "$vol" >/dev/null 2>&1
   elif [[ $mode == chroot ]]; then
-    [[ -n $labd_pid ]] && kill -KILL "$labd_pid" 2>/dev/null && wait "$labd_pid" 2>/dev/null
+    if [[ -n $labd_pid ]]; then kill -KILL "$labd_pid" 2>/dev/null; wait "$labd_pid" 2>/dev/null; fi
     $engine umount "$ctr" >/dev/null 2>&1
     $engine rm -f "$ctr" >/dev/null 2>&1
   fi
@@ -166,10 +175,10 @@ img_user=$(cfg .User)
 img_wd=$(cfg .WorkingDir)
 mapfile -t img_env < <(cfg '.Env[]')
 mapfile -t img_cmd < <(cfg '.Cmd[]')
-health_test=$(jq -c '.[0].Config.Healthcheck.Test // .[0].HealthCheck.Test // empty' <<<"$inspect")
+health_test=$(jq -c '.[0].Config.Healthcheck.Test // .[0].Healthcheck.Test // .[0].HealthCheck.Test // empty' <<<"$inspect")
 db=/var/lib/robustlab/robustlab.db
 
-if probe=$($engine run --rm "$image" true 2>&1); then
+if probe=$(timeout 120 $engine run --rm "$image" true 2>&1); then
   mode=container
   $engine volume create "$vol" >/dev/null
   say "checks run in containers (volume $vol)"
@@ -184,7 +193,7 @@ else
   home=$(awk -F: -v u="$img_user" '$1 == u || $3 == u { print $6 }' "$mnt/etc/passwd")
   user_name=$(awk -F: -v u="$img_user" '$1 == u || $3 == u { print $1 }' "$mnt/etc/passwd")
   groups=$(awk -F: -v u="$user_name" -v g="$gid" '$3 == g || ("," $4 ",") ~ ("," u ",") { printf "%s%s", s, $3; s = "," }' "$mnt/etc/group")
-  say "podman cannot start containers here (podman run: $(head -c 200 <<<"$probe" | tr '\n' ' '))"
+  say "podman cannot start containers here (podman run: $( (grep -m1 '^Error' <<<"$probe" || tail -1 <<<"$probe") | cut -c1-160))"
   say "so the checks run on the image's file system: podman create + podman mount ($mnt), the image's"
   say "command, user ($img_user = $uid:$gid, groups $groups), environment and working directory under chroot,"
   say "in a private network namespace"
@@ -206,7 +215,7 @@ in_chroot() {
   local cmd=(env RL_ROOT="$mnt" RL_USER="$uid:$gid" RL_GROUPS="$groups" RL_HOME="$home" RL_WD="$img_wd")
   local opts=(--mount --propagation private)
   if ((net)); then cmd+=(RL_NET=1); opts+=(--net)
-  elif [[ -n $labd_pid ]] && kill -0 "$labd_pid" 2>/dev/null; then cmd=(nsenter --net="/proc/$labd_pid/ns/net" -- "${cmd[@]}")
+  elif [[ -n $labd_pid ]] && alive "$labd_pid"; then cmd=(nsenter --net="/proc/$labd_pid/ns/net" -- "${cmd[@]}")
   fi
   cmd+=(unshare "${opts[@]}" -- bash -c "$chroot_inner" _ "${#img_env[@]}" "${img_env[@]}" "$@")
   if ((ex)); then exec "${cmd[@]}"; else "${cmd[@]}"; fi
@@ -230,32 +239,36 @@ start_labd() {
     url=http://127.0.0.1:8080
   fi
 }
+alive() { # alive PID: running, not a zombie
+  local st
+  st=$(sed 's/.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1) || return 1
+  [[ -n $st && $st != Z && $st != X ]]
+}
 labd_running() {
   if [[ $mode == container ]]; then [[ $($engine inspect -f '{{.State.Running}}' "$name" 2>/dev/null) == true ]]
-  else [[ -n $labd_pid ]] && kill -0 "$labd_pid" 2>/dev/null; fi
+  else [[ -n $labd_pid ]] && alive "$labd_pid"; fi
 }
 labd_log() { if [[ $mode == container ]]; then $engine logs "$name" 2>&1; else cat "$tmp/labd.log"; fi; }
-stop_labd() { # SIGTERM; prints labd's exit code
+# reap_labd: labd has ended; its exit code goes to $labd_rc. (Not in a $(...) subshell: wait needs
+# this shell, labd's parent.)
+reap_labd() {
   if [[ $mode == container ]]; then
-    $engine stop -t 30 "$name" >/dev/null
-    $engine inspect -f '{{.State.ExitCode}}' "$name"
+    labd_rc=$($engine inspect -f '{{.State.ExitCode}}' "$name")
   else
-    kill -TERM "$labd_pid"
-    local rc=0
-    wait "$labd_pid" || rc=$?
+    labd_rc=0
+    wait "$labd_pid" || labd_rc=$?
     labd_pid=""
-    echo "$rc"
   fi
 }
-# wait_exit SECONDS: labd ended by itself within SECONDS; prints its exit code.
-wait_exit() {
+stop_labd() { # SIGTERM (docker stop), then reap_labd
+  if [[ $mode == container ]]; then $engine stop -t 30 "$name" >/dev/null
+  else kill -TERM "$labd_pid"; fi
+  reap_labd
+}
+wait_exit() { # wait_exit SECONDS: labd ended by itself within SECONDS (then reaped)
   local i
   for i in $(seq $(($1 * 10))); do
-    if ! labd_running; then
-      if [[ $mode == container ]]; then $engine inspect -f '{{.State.ExitCode}}' "$name"
-      else local rc=0; wait "$labd_pid" || rc=$?; labd_pid=""; echo "$rc"; fi
-      return 0
-    fi
+    if ! labd_running; then reap_labd; return 0; fi
     sleep 0.1
   done
   return 1
@@ -312,11 +325,11 @@ password="docker-test-$RANDOM$RANDOM"
 if ((multi)); then
   say "labctl has 'users': multi-user path (first admin in the volume, then signed in)"
   start_labd
-  if rc=$(wait_exit 30); then
-    check "labd bound to 0.0.0.0 refuses to start without an admin (exit $rc: $(labd_log | tail -1))" test "$rc" -ne 0
+  if wait_exit 30; then
+    check "labd bound to 0.0.0.0 refuses to start without an admin (exit $labd_rc: $(labd_log | tail -1))" test "$labd_rc" -ne 0
   else
     bad "labd bound to 0.0.0.0 refuses to start without an admin (it is still running after 30 s)"
-    stop_labd >/dev/null
+    stop_labd
   fi
   add_admin() { in_image labctl users add admin --role admin --password-stdin --db "$db" <<<"$password" >"$tmp/users-add" 2>&1; }
   check "labctl users add admin --role admin --password-stdin --db $db (in the volume)" add_admin
@@ -346,8 +359,13 @@ if [[ $mode == container ]]; then
     check "the image's HEALTHCHECK reports healthy ($hs)" test "$hs" = healthy
   fi
 else
-  hc=$(jq -r 'if .[0] == "CMD-SHELL" then .[1] else empty end' <<<"$health_test")
-  check "the image's HEALTHCHECK command passes against labd" in_image /bin/sh -c "$hc"
+  # Docker's forms: ["CMD-SHELL", "command"] or ["CMD", argv...].
+  mapfile -t hc < <(jq -r 'if .[0] == "CMD-SHELL" then "/bin/sh", "-c", .[1] elif .[0] == "CMD" then .[1:][] else empty end' <<<"${health_test:-[]}")
+  if ((${#hc[@]})); then
+    check "the image's HEALTHCHECK command passes against labd" in_image "${hc[@]}"
+  else
+    bad "the image's HEALTHCHECK command passes against labd (the image has none)"
+  fi
 fi
 run='{"scenario": "ch2-cool-tracking", "controller": "iadsc", "mode": "fast"}'
 if ((multi)); then
@@ -377,7 +395,7 @@ check "the fast run ends completed and stored ($status, stored $stored, $samples
   bash -c '[[ $0 == completed && $1 == true && $2 -gt 0 ]]' "$status" "$stored" "$samples"
 code=$(http GET /)
 cp "$tmp/body" "$tmp/index.html"
-script=$(grep -o 'src="/assets/[^"]*\.js"' "$tmp/index.html" | head -1 | sed 's/^src="//; s/"$//')
+script=$(grep -o 'src="\.\{0,1\}/assets/[^"]*\.js"' "$tmp/index.html" | head -1 | sed 's/^src="\.\{0,1\}//; s/"$//' || true)
 check "GET /: $code, the dashboard's index page (title RobustLab, script $script)" \
   bash -c '[[ $0 == 200 ]] && grep -q "<title>RobustLab</title>" "$1" && [[ -n $2 ]]' "$code" "$tmp/index.html" "$script"
 if [[ -n $script ]]; then
@@ -392,8 +410,8 @@ if in_image sqlite3 "$db" ".backup $backup" 2>"$tmp/err"; then
 else
   bad "sqlite3 .backup of the live database ($(cat "$tmp/err"))"
 fi
-rc=$(stop_labd)
-check "SIGTERM (docker stop) ends labd with exit 0 ($rc)" test "$rc" = 0
+stop_labd
+check "SIGTERM (docker stop) ends labd with exit 0 ($labd_rc)" test "$labd_rc" = 0
 
 echo
 say "restart on the same volume (the upgrade path: migrations run at start)"
@@ -405,8 +423,8 @@ if wait_health; then
   code=$(http GET "/api/runs/$id")
   check "run $id is still there after the restart ($code, $(jq -r .status "$tmp/body" 2>/dev/null))" \
     jq -e '.status == "completed"' "$tmp/body"
-  rc=$(stop_labd)
-  check "labd stops cleanly again ($rc)" test "$rc" = 0
+  stop_labd
+  check "labd stops cleanly again ($labd_rc)" test "$labd_rc" = 0
 else
   labd_log | tail -20
   bad "labd starts again on the volume"
