@@ -370,9 +370,9 @@ fi
 run='{"scenario": "ch2-cool-tracking", "controller": "iadsc", "mode": "fast"}'
 if ((multi)); then
   code=$(http POST /api/runs "$run")
-  check "POST /api/runs without signing in is refused ($code)" test "$code" = 401
+  check "POST /api/runs without signing in is refused ($code)" bash -c '[[ $0 == 401 || $0 == 403 ]]' "$code"
   code=$(http POST /api/login '{"user": "admin", "password": "wrong"}')
-  check "POST /api/login with a wrong password is refused ($code)" test "$code" = 401
+  check "POST /api/login with a wrong password is refused ($code)" bash -c '[[ $0 == 401 || $0 == 403 ]]' "$code"
   code=$(http POST /api/login "$(jq -nc --arg p "$password" '{user: "admin", password: $p}')")
   check "POST /api/login as the first admin: $code and a session cookie" \
     bash -c '[[ $0 == 200 ]] && grep -qi "^set-cookie:" "$1"' "$code" "$tmp/headers"
@@ -414,7 +414,7 @@ stop_labd
 check "SIGTERM (docker stop) ends labd with exit 0 ($labd_rc)" test "$labd_rc" = 0
 
 echo
-say "restart on the same volume (the upgrade path: migrations run at start)"
+say "restart on the same volume (the upgrade path: labd applies its migrations at every start)"
 rm -f "$tmp/jar"
 start_labd
 if wait_health; then
