@@ -67,5 +67,6 @@ class Commands {
 void registerCatalogueCommands(CLI::App& app, Context& ctx, Commands& commands);  // scenarios, controllers
 void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);        // run, compare
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
+void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
 
 }  // namespace rl::cli

@@ -1,5 +1,5 @@
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
-add_library(robustlab_db src/database.cpp)
+add_library(robustlab_db src/database.cpp src/studies.cpp)
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PRIVATE PkgConfig::SQLITE3 robustlab_warnings)

@@ -6,6 +6,7 @@
 //   events  — gain changes applied during the run (t, name, old, new)
 //   metrics — per joint and metric: value or the reason it is undefined
 //   series  — the samples, per channel in chunks of raw little-endian float64
+//   studies, study_runs — studies (version 3, see robustlab/db/studies.hpp)
 //
 // A run row is inserted with status "running" when the run starts; the rest is
 // written in one transaction when it ends, so a crash leaves a "running" row
@@ -98,6 +99,20 @@ class Database {
   void checkpoint();
 
   static constexpr std::size_t kChunkRows = 16384;
+
+  // For the feature stores (db/src/<feature>.cpp): runs f(sqlite3*) on the
+  // write or the read connection while holding its lock.
+  template <class F>
+  decltype(auto) withWriter(F&& f) {
+    std::lock_guard lock(writeMutex_);
+    return f(writer_);
+  }
+  template <class F>
+  decltype(auto) withReader(F&& f) {
+    std::lock_guard lock(readMutex_);
+    return f(reader_);
+  }
+  const std::filesystem::path& path() const { return path_; }
 
  private:
   void migrate();

@@ -1,0 +1,14 @@
+find_package(Threads REQUIRED)
+find_package(NLopt CONFIG QUIET)
+add_library(robustlab_studies
+  src/study.cpp
+  src/sampling.cpp
+  src/design.cpp
+  src/evaluate.cpp
+  src/runner.cpp
+  src/export.cpp
+)
+add_library(robustlab::studies ALIAS robustlab_studies)
+target_include_directories(robustlab_studies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(robustlab_studies PUBLIC robustlab_db robustlab_lab nlohmann_json::nlohmann_json Threads::Threads
+                      PRIVATE robustlab_warnings)

@@ -1,0 +1,38 @@
+// One run of a study: build the experiment (preset with the plant sample,
+// controller with the point's gains, the noise seed), run it to the end,
+// compute its metrics, objectives and constraints.
+#pragma once
+
+#include "robustlab/db/studies.hpp"
+#include "robustlab/lab/run.hpp"
+#include "robustlab/studies/study.hpp"
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace rl::studies {
+
+// What one run was asked to be.
+struct RunRequest {
+  long long index = 0, point = 0, plant = 0;
+  std::uint64_t seed = 0;
+  const lab::Scenario* scenario = nullptr;  // with the plant sample applied
+  ctrl::ParamValues gains;                  // over the preset's
+  nlohmann::json gainJson = nlohmann::json::object(), plantJson = nlohmann::json::object();
+};
+
+// A metric reduced over joints with the objective's rule for undefined values.
+std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::JointMetrics>& metrics,
+                                   std::optional<double> undefinedValue, double duration);
+// The default stand-in for an undefined metric (see Objective::undefinedValue).
+std::optional<double> defaultUndefined(const std::string& metric, double duration);
+
+// Runs the request. When `keep` is given, the finished run is moved there
+// (for storing its series). Throws StudyError when the run cannot be built.
+db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& request, std::unique_ptr<lab::Run>* keep = nullptr);
+
+// The metrics as stored: {metric: [per joint, null where undefined]}.
+nlohmann::json metricsJson(const std::vector<lab::JointMetrics>& metrics);
+
+}  // namespace rl::studies
