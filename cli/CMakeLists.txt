@@ -6,6 +6,7 @@ add_executable(labctl
   cmd_run.cpp
   cmd_hardware.cpp
   cmd_study.cpp
+  cmd_tune.cpp
 )
 target_include_directories(labctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(labctl PRIVATE robustlab_studies robustlab_lab robustlab_hardware robustlab_warnings)

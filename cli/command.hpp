@@ -68,5 +68,6 @@ void registerCatalogueCommands(CLI::App& app, Context& ctx, Commands& commands);
 void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);        // run, compare
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
 void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
+void registerTuneCommands(CLI::App& app, Context& ctx, Commands& commands);       // tune
 
 }  // namespace rl::cli

@@ -7,6 +7,7 @@
 //   labctl compare SCENARIO [--json]
 //   labctl hw scan|emulate|calibrate ...   (the hardware layer; see hardware/commands.hpp)
 //   labctl study run FILE [--jobs N] [--db FILE] [--shard i/N] | export | list | submit | status | gather
+//   labctl tune FILE [--jobs N] [--db FILE] [--json]
 //
 // Exit codes: 0 success, 2 bad input (unknown names, out-of-range values),
 // 3 a run diverged, 1 anything else.
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   registerRunCommands(app, ctx, commands);
   registerHardwareCommands(app, ctx, commands);
   registerStudyCommands(app, ctx, commands);
+  registerTuneCommands(app, ctx, commands);
 
   try {
     app.parse(argc, argv);

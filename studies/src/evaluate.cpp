@@ -73,7 +73,8 @@ std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::
   return reduce(ref, jointValues(metricsJson(metrics), ref.metric), undefinedValue);
 }
 
-db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::unique_ptr<lab::Run>* keep) {
+db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::unique_ptr<lab::Run>* keep,
+                               std::vector<ctrl::ConditionResult>* conditionsOut) {
   lab::RunOptions opt;
   opt.controller = study.controller;
   opt.params = rq.gains;
@@ -110,8 +111,10 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
 
   // Stability conditions of the starting gains.
   r.conditionsHold = true;
+  const auto conditions = run->experiment().controller->conditions();
+  if (conditionsOut) *conditionsOut = conditions;
   if (study.constraints.conditions != Constraints::Conditions::none) {
-    for (const auto& c : run->experiment().controller->conditions()) {
+    for (const auto& c : conditions) {
       if (study.constraints.conditions == Constraints::Conditions::listed &&
           std::find(study.constraints.conditionIds.begin(), study.constraints.conditionIds.end(), c.id) ==
               study.constraints.conditionIds.end())

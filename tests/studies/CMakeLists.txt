@@ -1,4 +1,4 @@
 # The study engine: the format and its errors, sampling, determinism whatever
 # --jobs or sharding, resumption, storage and export; labctl study/tune end to
 # end; and a real single-node Slurm (skipped with the reason where it cannot start).
-robustlab_test(test_studies SOURCES test_study_format.cpp test_design.cpp test_runner.cpp LIBS robustlab_studies)
+robustlab_test(test_studies SOURCES test_study_format.cpp test_design.cpp test_runner.cpp test_tune.cpp LIBS robustlab_studies)

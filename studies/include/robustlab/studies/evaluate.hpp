@@ -30,7 +30,9 @@ std::optional<double> defaultUndefined(const std::string& metric, double duratio
 
 // Runs the request. When `keep` is given, the finished run is moved there
 // (for storing its series). Throws StudyError when the run cannot be built.
-db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& request, std::unique_ptr<lab::Run>* keep = nullptr);
+// `conditions`, when given, receives the stability conditions of the run's gains.
+db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& request, std::unique_ptr<lab::Run>* keep = nullptr,
+                               std::vector<ctrl::ConditionResult>* conditions = nullptr);
 
 // The metrics as stored: {metric: [per joint, null where undefined]}.
 nlohmann::json metricsJson(const std::vector<lab::JointMetrics>& metrics);
