@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Installs what RobustLab needs on a Debian machine (only what is missing),
 # then configures and builds it. Idempotent; safe to run before every command.
-#   scripts/bootstrap.sh [--with-browser]   (--with-browser adds Debian's chromium for the e2e tests)
+#   scripts/bootstrap.sh [--with-browser]   (--with-browser adds the test-only tools: Debian's chromium for
+#                                            the e2e tests, slurm-wlm and munge for the Slurm test)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
   libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev nodejs)
-if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium); fi
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libnlopt-cxx-dev nodejs)
+# Test-only: the browser for the e2e tests; Slurm and MUNGE for the single-node Slurm test of studies.
+if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium munge slurm-wlm); fi
 
 missing=()
 for p in "${packages[@]}"; do

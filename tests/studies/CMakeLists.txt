@@ -2,3 +2,6 @@
 # --jobs or sharding, resumption, storage and export; labctl study/tune end to
 # end; and a real single-node Slurm (skipped with the reason where it cannot start).
 robustlab_test(test_studies SOURCES test_study_format.cpp test_design.cpp test_runner.cpp test_tune.cpp LIBS robustlab_studies)
+add_test(NAME labctl_study COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/study-cli-test
+         -DSOURCE=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_study.cmake)
+set_tests_properties(labctl_study PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios")
