@@ -1,6 +1,7 @@
 #include "robustlab/db/database.hpp"
 
-#include "sql.hpp"
+#include "robustlab/db/migrations.hpp"
+#include "robustlab/db/sqlite.hpp"
 
 #include <sqlite3.h>
 
@@ -15,112 +16,21 @@ static_assert(std::endian::native == std::endian::little, "series blobs are stor
 
 using nlohmann::json;
 
-using namespace sql;
-
 namespace {
 
-// Versioned migrations: entry i brings the schema from version i to i + 1.
-const char* const kMigrations[] = {
-    R"sql(
-CREATE TABLE runs (
-  id INTEGER PRIMARY KEY AUTOINCREMENT,
-  scenario TEXT NOT NULL,
-  controller TEXT NOT NULL,
-  status TEXT NOT NULL,
-  mode TEXT NOT NULL,
-  speed REAL NOT NULL,
-  seed INTEGER NOT NULL,
-  duration REAL NOT NULL,
-  ts REAL NOT NULL,
-  created_at TEXT NOT NULL,
-  ended_at TEXT,
-  t_end REAL NOT NULL DEFAULT 0,
-  steps INTEGER NOT NULL DEFAULT 0,
-  cause TEXT NOT NULL DEFAULT '',
-  rows INTEGER NOT NULL DEFAULT 0,
-  channels TEXT NOT NULL,
-  joints TEXT NOT NULL,
-  conditions TEXT NOT NULL
-);
-CREATE INDEX runs_by_scenario ON runs(scenario);
-CREATE INDEX runs_by_status ON runs(status);
-CREATE TABLE params (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  name TEXT NOT NULL,
-  value TEXT NOT NULL,
-  PRIMARY KEY (run_id, name)
-);
-CREATE TABLE events (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  seq INTEGER NOT NULL,
-  t REAL NOT NULL,
-  name TEXT NOT NULL,
-  old TEXT NOT NULL,
-  new TEXT NOT NULL,
-  PRIMARY KEY (run_id, seq)
-);
-CREATE TABLE metrics (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  joint INTEGER NOT NULL,
-  joint_name TEXT NOT NULL,
-  metric TEXT NOT NULL,
-  value REAL,
-  reason TEXT NOT NULL DEFAULT '',
-  PRIMARY KEY (run_id, joint, metric)
-);
-CREATE TABLE series (
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  channel INTEGER NOT NULL,
-  chunk INTEGER NOT NULL,
-  first_row INTEGER NOT NULL,
-  count INTEGER NOT NULL,
-  data BLOB NOT NULL,
-  PRIMARY KEY (run_id, channel, chunk)
-);
-)sql",
-    // 2: the backend a run ran on ("sim" or "hardware").
-    "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';",
-    // 3 "studies": gain sweeps, Monte Carlo and tuning (db/src/studies.cpp).
-    R"sql(
-CREATE TABLE studies (
-  id INTEGER PRIMARY KEY AUTOINCREMENT,
-  name TEXT NOT NULL,
-  kind TEXT NOT NULL,
-  title TEXT NOT NULL DEFAULT '',
-  scenario TEXT NOT NULL,
-  controller TEXT NOT NULL,
-  hash TEXT NOT NULL,
-  spec TEXT NOT NULL,
-  total INTEGER NOT NULL,
-  status TEXT NOT NULL,
-  created_at TEXT NOT NULL,
-  updated_at TEXT NOT NULL,
-  result TEXT NOT NULL DEFAULT '{}',
-  UNIQUE (name, kind)
-);
-CREATE TABLE study_runs (
-  study_id INTEGER NOT NULL REFERENCES studies(id) ON DELETE CASCADE,
-  idx INTEGER NOT NULL,
-  point INTEGER NOT NULL,
-  plant INTEGER NOT NULL,
-  seed INTEGER NOT NULL,
-  status TEXT NOT NULL,
-  t_end REAL NOT NULL,
-  steps INTEGER NOT NULL,
-  cause TEXT NOT NULL,
-  params TEXT NOT NULL,
-  plant_values TEXT NOT NULL,
-  conditions_hold INTEGER NOT NULL,
-  feasible INTEGER NOT NULL,
-  violations TEXT NOT NULL,
-  objective REAL,
-  objectives TEXT NOT NULL,
-  metrics TEXT NOT NULL,
-  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
-  PRIMARY KEY (study_id, idx)
-) WITHOUT ROWID;
-)sql",
-};
+sqlite3* openConnection(const std::filesystem::path& path) {
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                                 nullptr);
+  if (rc != SQLITE_OK) {
+    std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw DbError("cannot open database '" + path.string() + "': " + msg);
+  }
+  sqlite3_busy_timeout(db, 5000);
+  exec(db, "PRAGMA foreign_keys = ON");
+  return db;
+}
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
@@ -194,27 +104,15 @@ Database::~Database() {
 
 int Database::schemaVersion() {
   std::lock_guard lock(readMutex_);
-  Stmt s(reader_, "PRAGMA user_version");
-  return s.step() ? static_cast<int>(s.i64(0)) : 0;
+  return static_cast<int>(appliedMigrations(reader_).size());
 }
 
-void Database::migrate() {
-  int version = 0;
-  {
-    Stmt s(writer_, "PRAGMA user_version");
-    if (s.step()) version = static_cast<int>(s.i64(0));
-  }
-  constexpr int latest = static_cast<int>(std::size(kMigrations));
-  if (version > latest)
-    throw DbError("database '" + path_.string() + "' has schema version " + std::to_string(version) +
-                  ", newer than this labd (" + std::to_string(latest) + ")");
-  for (int v = version; v < latest; ++v) {
-    Transaction tx(writer_);
-    exec(writer_, kMigrations[v]);
-    exec(writer_, ("PRAGMA user_version = " + std::to_string(v + 1)).c_str());
-    tx.commit();
-  }
+std::vector<std::string> Database::migrationNames() {
+  std::lock_guard lock(readMutex_);
+  return appliedMigrations(reader_);
 }
+
+void Database::migrate() { applyMigrations(writer_, path_.string()); }
 
 long long Database::createRun(const RunRecord& r) {
   std::lock_guard lock(writeMutex_);

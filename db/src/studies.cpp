@@ -1,11 +1,10 @@
 #include "robustlab/db/studies.hpp"
 
-#include "sql.hpp"
+#include "robustlab/db/sqlite.hpp"
 
 namespace rl::db {
 
 using nlohmann::json;
-using namespace sql;
 
 namespace {
 
@@ -68,7 +67,7 @@ std::optional<StudyRecord> findOn(sqlite3* c, const std::string& name, const std
 }  // namespace
 
 StudyRecord StudyStore::open(const StudyRecord& r, bool replace) {
-  return db_.withWriter([&](sqlite3* c) {
+  return db_.write([&](sqlite3* c) {
     Transaction tx(c);
     if (auto existing = findOn(c, r.name, r.kind)) {
       if (existing->hash == r.hash) {
@@ -106,11 +105,11 @@ StudyRecord StudyStore::open(const StudyRecord& r, bool replace) {
 }
 
 std::optional<StudyRecord> StudyStore::find(const std::string& name, const std::string& kind) {
-  return db_.withReader([&](sqlite3* c) { return findOn(c, name, kind); });
+  return db_.read([&](sqlite3* c) { return findOn(c, name, kind); });
 }
 
 std::optional<StudyRecord> StudyStore::get(long long id) {
-  return db_.withReader([&](sqlite3* c) -> std::optional<StudyRecord> {
+  return db_.read([&](sqlite3* c) -> std::optional<StudyRecord> {
     Stmt s(c, (std::string("SELECT ") + kStudyColumns + " FROM studies s WHERE s.id=?").c_str());
     s.bind(1, id);
     if (!s.step()) return std::nullopt;
@@ -119,7 +118,7 @@ std::optional<StudyRecord> StudyStore::get(long long id) {
 }
 
 std::vector<StudyRecord> StudyStore::list() {
-  return db_.withReader([&](sqlite3* c) {
+  return db_.read([&](sqlite3* c) {
     Stmt s(c, (std::string("SELECT ") + kStudyColumns + " FROM studies s ORDER BY s.id DESC").c_str());
     std::vector<StudyRecord> out;
     while (s.step()) out.push_back(readStudy(s));
@@ -128,7 +127,7 @@ std::vector<StudyRecord> StudyStore::list() {
 }
 
 bool StudyStore::remove(long long id) {
-  return db_.withWriter([&](sqlite3* c) {
+  return db_.write([&](sqlite3* c) {
     Stmt s(c, "DELETE FROM studies WHERE id=?");
     s.bind(1, id);
     s.run();
@@ -137,7 +136,7 @@ bool StudyStore::remove(long long id) {
 }
 
 std::vector<long long> StudyStore::doneIndices(long long studyId) {
-  return db_.withReader([&](sqlite3* c) {
+  return db_.read([&](sqlite3* c) {
     Stmt s(c, "SELECT idx FROM study_runs WHERE study_id=? ORDER BY idx");
     s.bind(1, studyId);
     std::vector<long long> out;
@@ -148,7 +147,7 @@ std::vector<long long> StudyStore::doneIndices(long long studyId) {
 
 void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> runs) {
   if (runs.empty()) return;
-  db_.withWriter([&](sqlite3* c) {
+  db_.write([&](sqlite3* c) {
     Transaction tx(c);
     Stmt s(c, (std::string("INSERT OR REPLACE INTO study_runs (study_id, ") + kRunColumns +
                ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")
@@ -173,7 +172,7 @@ void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> r
 }
 
 std::vector<StudyRunRecord> StudyStore::runs(long long studyId, long long offset, long long limit) {
-  return db_.withReader([&](sqlite3* c) {
+  return db_.read([&](sqlite3* c) {
     Stmt s(c, (std::string("SELECT ") + kRunColumns +
                " FROM study_runs WHERE study_id=? ORDER BY idx LIMIT ? OFFSET ?")
                   .c_str());
@@ -185,7 +184,7 @@ std::vector<StudyRunRecord> StudyStore::runs(long long studyId, long long offset
 }
 
 std::optional<StudyRunRecord> StudyStore::run(long long studyId, long long index) {
-  return db_.withReader([&](sqlite3* c) -> std::optional<StudyRunRecord> {
+  return db_.read([&](sqlite3* c) -> std::optional<StudyRunRecord> {
     Stmt s(c, (std::string("SELECT ") + kRunColumns + " FROM study_runs WHERE study_id=? AND idx=?").c_str());
     s.bind(1, studyId).bind(2, index);
     if (!s.step()) return std::nullopt;
@@ -194,7 +193,7 @@ std::optional<StudyRunRecord> StudyStore::run(long long studyId, long long index
 }
 
 std::vector<long long> StudyStore::best(long long studyId, int n) {
-  return db_.withReader([&](sqlite3* c) {
+  return db_.read([&](sqlite3* c) {
     Stmt s(c,
            "SELECT idx FROM study_runs WHERE study_id=? AND feasible=1 AND objective IS NOT NULL "
            "ORDER BY objective, idx LIMIT ?");
@@ -206,7 +205,7 @@ std::vector<long long> StudyStore::best(long long studyId, int n) {
 }
 
 long long StudyStore::count(long long studyId) {
-  return db_.withReader([&](sqlite3* c) {
+  return db_.read([&](sqlite3* c) {
     Stmt s(c, "SELECT count(*) FROM study_runs WHERE study_id=?");
     s.bind(1, studyId);
     return s.step() ? s.i64(0) : 0LL;
@@ -214,7 +213,7 @@ long long StudyStore::count(long long studyId) {
 }
 
 void StudyStore::linkSeries(long long studyId, long long index, long long runId) {
-  db_.withWriter([&](sqlite3* c) {
+  db_.write([&](sqlite3* c) {
     Stmt s(c, "UPDATE study_runs SET run_id=? WHERE study_id=? AND idx=?");
     s.bind(1, runId).bind(2, studyId).bind(3, index);
     s.run();
@@ -222,7 +221,7 @@ void StudyStore::linkSeries(long long studyId, long long index, long long runId)
 }
 
 void StudyStore::setStatus(long long studyId, const std::string& status) {
-  db_.withWriter([&](sqlite3* c) {
+  db_.write([&](sqlite3* c) {
     Stmt s(c, "UPDATE studies SET status=?, updated_at=? WHERE id=?");
     s.bind(1, status).bind(2, isoNow()).bind(3, studyId);
     s.run();
@@ -230,7 +229,7 @@ void StudyStore::setStatus(long long studyId, const std::string& status) {
 }
 
 void StudyStore::setResult(long long studyId, const json& result) {
-  db_.withWriter([&](sqlite3* c) {
+  db_.write([&](sqlite3* c) {
     Stmt s(c, "UPDATE studies SET result=?, updated_at=? WHERE id=?");
     s.bind(1, result.dump()).bind(2, isoNow()).bind(3, studyId);
     s.run();

@@ -1,12 +1,11 @@
-// Run storage in SQLite (WAL mode, versioned migrations via PRAGMA user_version).
+// Run storage in SQLite (WAL mode, named migrations: db/src/migrations.cpp).
 //
-// Schema (version 1), see docs/server.md:
+// Schema of the runs (see docs/server.md):
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
 //   events  — gain changes applied during the run (t, name, old, new)
 //   metrics — per joint and metric: value or the reason it is undefined
 //   series  — the samples, per channel in chunks of raw little-endian float64
-//   studies, study_runs — studies (version 3, see robustlab/db/studies.hpp)
 //
 // A run row is inserted with status "running" when the run starts; the rest is
 // written in one transaction when it ends, so a crash leaves a "running" row
@@ -16,6 +15,7 @@
 // (WAL lets readers proceed while a run is being stored).
 #pragma once
 
+#include "robustlab/db/error.hpp"
 #include "robustlab/lab/recorder.hpp"
 
 #include <nlohmann/json.hpp>
@@ -31,11 +31,6 @@
 struct sqlite3;
 
 namespace rl::db {
-
-class DbError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // One run as stored. JSON members hold the API's shapes (docs/api.md).
 struct RunRecord {
@@ -71,7 +66,25 @@ class Database {
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
+  // The number of migrations applied, and their names in order.
   int schemaVersion();
+  std::vector<std::string> migrationNames();
+
+  // For the stores of other features (db/src/<feature>.cpp, using
+  // robustlab/db/sqlite.hpp): runs f(sqlite3*) on the write or the read
+  // connection while holding its lock. Keep f short: it blocks other writers
+  // (or readers).
+  template <class F>
+  decltype(auto) write(F&& f) {
+    std::lock_guard lock(writeMutex_);
+    return f(writer_);
+  }
+  template <class F>
+  decltype(auto) read(F&& f) {
+    std::lock_guard lock(readMutex_);
+    return f(reader_);
+  }
+  const std::filesystem::path& path() const { return path_; }
 
   // Inserts the run row (status running); returns its id. Uses record's names,
   // mode, speed, seed, duration, Ts, createdAt, channels, joints, conditions, params.
@@ -99,20 +112,6 @@ class Database {
   void checkpoint();
 
   static constexpr std::size_t kChunkRows = 16384;
-
-  // For the feature stores (db/src/<feature>.cpp): runs f(sqlite3*) on the
-  // write or the read connection while holding its lock.
-  template <class F>
-  decltype(auto) withWriter(F&& f) {
-    std::lock_guard lock(writeMutex_);
-    return f(writer_);
-  }
-  template <class F>
-  decltype(auto) withReader(F&& f) {
-    std::lock_guard lock(readMutex_);
-    return f(reader_);
-  }
-  const std::filesystem::path& path() const { return path_; }
 
  private:
   void migrate();
