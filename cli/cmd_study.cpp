@@ -4,6 +4,7 @@
 
 #include "robustlab/studies/export.hpp"
 #include "robustlab/studies/runner.hpp"
+#include "robustlab/studies/slurm.hpp"
 
 #include <unistd.h>
 
@@ -71,7 +72,7 @@ class ProgressBar {
 };
 
 struct StudyArgs {
-  std::string file, db = kDefaultDb, shard, format = "csv", out, partition, dir, time = "01:00:00";
+  std::string file, db = kDefaultDb, shard, format = "csv", out, partition, dir, time;
   int jobs = 0, arraySize = 4, cpusPerTask = 1;
   bool replace = false, noProgress = false, slurm = false, wait = false;
 };
@@ -154,6 +155,74 @@ int listCommand(const StudyArgs& a) {
   return kExitOk;
 }
 
+// The job directory given, or the only one in the current directory.
+std::filesystem::path jobDir(const std::string& given) {
+  if (!given.empty()) return given;
+  std::vector<std::filesystem::path> found;
+  for (const auto& e : std::filesystem::directory_iterator("."))
+    if (e.is_directory() && std::filesystem::exists(e.path() / "job.json")) found.push_back(e.path());
+  if (found.size() == 1) return found.front();
+  std::string names;
+  for (const auto& f : found) names += (names.empty() ? "" : ", ") + f.filename().string();
+  throw BadInput(found.empty() ? "no job directory here (made by labctl study submit); give its path"
+                               : "several job directories here (" + names + "); give one");
+}
+
+int submitCommand(Context& ctx, const StudyArgs& a) {
+  if (!a.slurm) throw BadInput("study submit: say where: --slurm (the only scheduler supported)");
+  const auto study = studies::loadStudy(a.file, ctx.library());
+  studies::SlurmOptions o;
+  o.dir = a.dir.empty() ? std::filesystem::path(study.id + ".slurm") : std::filesystem::path(a.dir);
+  o.arraySize = a.arraySize;
+  o.partition = a.partition;
+  o.cpusPerTask = a.cpusPerTask;
+  o.timeLimit = a.time;
+  o.labctl = std::filesystem::read_symlink("/proc/self/exe");
+  o.scenarioDir = ctx.scenarioDir.empty() ? lab::defaultScenarioDir() : std::filesystem::path(ctx.scenarioDir);
+  o.dryRun = a.wait;  // --dry-run
+  const auto job = studies::submitStudy(study, a.file, o);
+  if (job.jobId.empty()) std::cout << "wrote " << (job.dir / "job.sh").string() << " (not submitted)\n";
+  else
+    std::cout << "submitted job " << job.jobId << ": " << job.arraySize << " array tasks for study '" << study.id << "' in "
+              << job.dir.string() << "\nfollow it with: labctl study status " << job.dir.string()
+              << "\nthen merge it with: labctl study gather " << job.dir.string() << " --db FILE\n";
+  return kExitOk;
+}
+
+int statusCommand(Context& ctx, const StudyArgs& a) {
+  const auto job = studies::readJob(jobDir(a.dir));
+  const auto shards = studies::jobStatus(job, ctx.library());
+  long long done = 0, total = 0;
+  int finished = 0;
+  std::cout << "study '" << job.studyId << "', job " << (job.jobId.empty() ? "(not submitted)" : job.jobId) << "\n";
+  for (const auto& s : shards) {
+    std::cout << "  task " << s.index << "  " << s.state << "  " << s.done << "/" << s.total << "\n";
+    done += s.done;
+    total += s.total;
+    finished += s.state == "finished";
+  }
+  std::cout << done << "/" << total << " runs, " << finished << "/" << shards.size() << " tasks finished\n";
+  return kExitOk;
+}
+
+int gatherCommand(Context& ctx, const StudyArgs& a) {
+  const auto job = studies::readJob(jobDir(a.dir));
+  db::Database db(a.db);
+  const auto g = studies::gatherJob(job, ctx.library(), db);
+  std::cout << "gathered " << g.merged << " runs of study '" << job.studyId << "' into " << a.db << ": " << g.stored << "/"
+            << g.total << " stored";
+  if (g.seriesStored) std::cout << ", " << g.seriesStored << " series";
+  std::cout << "\n";
+  if (!g.missingShards.empty()) {
+    std::cout << "incomplete shards:";
+    for (int i : g.missingShards) std::cout << " " << i;
+    std::cout << " (rerun them with: labctl study run " << job.studyFile().string() << " --shard i/" << job.arraySize
+              << " --db " << job.dir.string() << "/shard-i.db, then gather again)\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands) {
@@ -182,6 +251,29 @@ void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands) {
   auto* list = study->add_subcommand("list", "the studies stored in a database");
   list->add_option("--db", l->db, "SQLite database (default data/robustlab.db)");
   commands.add(list, [l] { return listCommand(*l); });
+
+  auto sb = std::make_shared<StudyArgs>();
+  auto* submit = study->add_subcommand("submit", "submit a study to Slurm as a job array of shards");
+  submit->add_option("file", sb->file, "study file (JSON)")->required();
+  submit->add_flag("--slurm", sb->slurm, "submit with sbatch (required)");
+  submit->add_option("--partition", sb->partition, "Slurm partition (default: the cluster's)");
+  submit->add_option("--array-size", sb->arraySize, "shards = array tasks (default 4)");
+  submit->add_option("--cpus-per-task", sb->cpusPerTask, "cores per task, its --jobs (default 1)");
+  submit->add_option("--time", sb->time, "sbatch --time of each task (default: the partition's)");
+  submit->add_option("--dir", sb->dir, "job directory (default ./<study id>.slurm)");
+  submit->add_flag("--dry-run", sb->wait, "write the job directory and script without submitting");
+  commands.add(submit, [&ctx, sb] { return submitCommand(ctx, *sb); });
+
+  auto st = std::make_shared<StudyArgs>();
+  auto* status = study->add_subcommand("status", "the state of a submitted study's array tasks");
+  status->add_option("dir", st->dir, "job directory (default: the only one here)");
+  commands.add(status, [&ctx, st] { return statusCommand(ctx, *st); });
+
+  auto ga = std::make_shared<StudyArgs>();
+  auto* gather = study->add_subcommand("gather", "merge a submitted study's shard files into a database");
+  gather->add_option("dir", ga->dir, "job directory (default: the only one here)");
+  gather->add_option("--db", ga->db, "SQLite database (default data/robustlab.db)");
+  commands.add(gather, [&ctx, ga] { return gatherCommand(ctx, *ga); });
 
 }
 

@@ -9,6 +9,7 @@ add_library(robustlab_studies
   src/runner.cpp
   src/export.cpp
   src/tune.cpp
+  src/slurm.cpp
 )
 add_library(robustlab::studies ALIAS robustlab_studies)
 target_include_directories(robustlab_studies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -145,11 +145,11 @@ std::vector<long long> StudyStore::doneIndices(long long studyId) {
   });
 }
 
-void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> runs) {
+void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> runs, bool replace) {
   if (runs.empty()) return;
   db_.write([&](sqlite3* c) {
     Transaction tx(c);
-    Stmt s(c, (std::string("INSERT OR REPLACE INTO study_runs (study_id, ") + kRunColumns +
+    Stmt s(c, (std::string(replace ? "INSERT OR REPLACE" : "INSERT OR IGNORE") + " INTO study_runs (study_id, " + kRunColumns +
                ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")
                   .c_str());
     for (const auto& r : runs) {

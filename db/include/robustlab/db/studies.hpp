@@ -65,8 +65,9 @@ class StudyStore {
 
   // Indices of the stored runs, ascending.
   std::vector<long long> doneIndices(long long studyId);
-  // Inserts (or replaces) runs in one transaction.
-  void insertRuns(long long studyId, std::span<const StudyRunRecord> runs);
+  // Inserts runs in one transaction; a run already stored is replaced, or
+  // kept when !replace (gathering shards twice changes nothing).
+  void insertRuns(long long studyId, std::span<const StudyRunRecord> runs, bool replace = true);
   // Runs ordered by index, [offset, offset + limit) (limit < 0: all).
   std::vector<StudyRunRecord> runs(long long studyId, long long offset = 0, long long limit = -1);
   std::optional<StudyRunRecord> run(long long studyId, long long index);
