@@ -70,8 +70,23 @@ export class RunBar {
     });
   }
 
+  private lastKey = '';
+
+  /** Updates the time, progress and read-out only (called up to 10 times a second while streaming). */
+  tick(t: number, duration: number, status: string, readout: string): void {
+    const time = `${t.toFixed(2)} / ${fmtNum(duration)} s`;
+    if (this.time.textContent !== time) this.time.textContent = time;
+    const frac = status === 'completed' ? 1 : duration > 0 ? Math.min(1, t / duration) : 0;
+    if (Math.abs(this.progress.value - frac) > 0.002) this.progress.value = frac;
+    if (this.readout.textContent !== readout) this.readout.textContent = readout;
+  }
+
   render(s: RunBarState): void {
     this.startBtn.disabled = s.running || !!s.blocked;
+    this.stopBtn.disabled = !s.running;
+    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
+    if (key === this.lastKey) return this.tick(s.t, s.duration, s.status, s.readout);
+    this.lastKey = key;
     this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
     this.stopBtn.disabled = !s.running;
     this.againBtn.hidden = !s.canRunAgain;
@@ -91,10 +106,7 @@ export class RunBar {
         sum ? h('span', { class: `badge backend-badge ${sum.backend === 'hardware' ? 'hw' : ''}`, 'data-backend': sum.backend ?? 'sim', title: 'Backend the run ran on' }, backendLabel(sum.backend)) : null,
         s.cause ? h('span', { class: 'muted cause', title: s.cause }, s.cause) : null,
       );
-      this.time.textContent = `${s.t.toFixed(2)} / ${fmtNum(s.duration)} s`;
-      const frac = s.duration > 0 ? Math.min(1, s.t / s.duration) : 0;
-      this.progress.value = s.status === 'completed' ? 1 : frac;
     }
-    this.readout.textContent = s.readout;
+    this.tick(s.t, s.duration, s.status, s.readout);
   }
 }

@@ -42,6 +42,8 @@ export class ConditionsPanel {
   error = '';
   private ctx: ConditionsContext | null = null;
   private near: { key: string; r: NearestResult | null; busy: boolean } | null = null;
+  /** whether a run is streaming (the search then waits for the button) */
+  busy: () => boolean = () => false;
   /** the user chose the nearest gains */
   onUse: (values: ParamValues) => void = () => {};
 
@@ -53,6 +55,14 @@ export class ConditionsPanel {
   }
 
   readonly schedule = debounce(() => void this.evaluate(), 250);
+
+  /** Stops a search for the nearest gains (a run starts: it would compete with it). */
+  cancelNearest(): void {
+    if (this.near?.busy) {
+      this.nearSeq++;
+      this.near = null;
+    }
+  }
 
   setContext(ctx: ConditionsContext): void {
     this.ctx = ctx;
@@ -105,7 +115,10 @@ export class ConditionsPanel {
     this.render();
     let r: NearestResult | null = null;
     try {
-      r = await nearestSatisfying(c.specs, c.values, (v) => api.conditions(c.scenario, c.controller, body(c.specs, v)));
+      r = await nearestSatisfying(c.specs, c.values, (v) => {
+        if (seq !== this.nearSeq) throw new Error('cancelled');
+        return api.conditions(c.scenario, c.controller, body(c.specs, v));
+      });
     } catch {
       r = null;
     }
@@ -173,7 +186,8 @@ export class ConditionsPanel {
           this.nearView(c),
         ),
       );
-      if (preset && this.near?.key !== this.key(c)) void this.findNearest();
+      // found by itself for the thesis's gains, but not while a run streams (it costs a few hundred evaluations)
+      if (preset && this.near?.key !== this.key(c) && !this.busy()) void this.findNearest();
     }
     clear(this.el, list, ...extra);
   }

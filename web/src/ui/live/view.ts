@@ -106,6 +106,7 @@ export class LiveView {
     this.params.onValidity = () => this.onValidity();
     this.params.onCommit = (name, next, prev) => void this.onCommit(name, next, prev);
     this.conds.onUse = (v) => this.params.setValues(v, true);
+    this.conds.busy = () => this.isRunning;
     this.chooser.onChange = (c) => {
       this.choice = c;
       if (this.run) localStorage.setItem(choiceKey(this.run.summary?.scenario ?? this.scenario?.id ?? '', this.run.summary?.controller ?? this.controller?.id ?? ''), JSON.stringify(c));
@@ -286,6 +287,7 @@ export class LiveView {
 
   private async launch(req: StartBody, cond: ConditionsResult | null): Promise<void> {
     this.runbar.startBtn.disabled = true;
+    this.conds.cancelNearest();
     try {
       const { id } = await api.start(req);
       this.applied = this.params.current;

@@ -24,6 +24,7 @@ interface TimeEntry {
   visible: boolean;
   /** has had data and scales (uPlot cannot redraw before) */
   drawn: boolean;
+  legendAt: number;
 }
 
 export class PlotGroup {
@@ -49,6 +50,8 @@ export class PlotGroup {
   /** keep asking the worker every frame (live stream) */
   streaming = false;
   private range: [number, number] = [0, 1];
+  private lastDrawAt = 0;
+  private lastDrawMs = 0;
   private readonly syncKey = `rl-${++groupSeq}`;
   private ro: ResizeObserver;
   private io: IntersectionObserver;
@@ -161,7 +164,7 @@ export class PlotGroup {
     const cell = h('div', { class: def.wide ? 'plot wide' : 'plot', 'data-plot': def.id, 'data-kind': 'time' }, h('div', { class: 'plot-title' }, def.title, def.unit ? h('span', { class: 'unit' }, ` [${def.unit}]`) : null));
     this.root.appendChild(cell);
     const c = this.colors;
-    const entry = { def, cell, span: 1, visible: true, drawn: false } as unknown as TimeEntry;
+    const entry = { def, cell, span: 1, visible: true, drawn: false, legendAt: 0 } as unknown as TimeEntry;
     const opts: uPlot.Options = {
       width: Math.max(160, cell.clientWidth - 8 || 300),
       height: this.plotHeight,
@@ -308,6 +311,10 @@ export class PlotGroup {
     }
     const changed = this.dirty || this.source.version !== this.lastVersion || this.streaming;
     if (!changed || this.inflight || this.time.length + this.xy.length === 0) return;
+    // an expensive draw is followed by idle frames, so drawing never takes over the main thread
+    const now = performance.now();
+    // while streaming: at most 30 redraws a second (each canvas is repainted in software here)
+    if (this.streaming && !this.dirty && (now - this.lastDrawAt < this.lastDrawMs * 2.5 || now - this.lastDrawAt < 30)) return;
     this.dirty = false;
     this.lastVersion = this.source.version;
     const vk = JSON.stringify(this.view);
@@ -353,7 +360,9 @@ export class PlotGroup {
           p.u.setScale('y', { min: lo, max: hi });
         });
         p.drawn = true;
-        if (!(p.u.cursor.left != null && p.u.cursor.left >= 0) && d.x.length > 0) {
+        // the legend reads the latest values (a scope read-out), 4 times a second while streaming
+        if (!(p.u.cursor.left != null && p.u.cursor.left >= 0) && d.x.length > 0 && (!this.streaming || t0 - p.legendAt > 250)) {
+          p.legendAt = t0;
           let last = d.x.length - 1;
           while (last > 0 && d.x[last] > b) last--;
           p.u.setLegend({ idx: last });
@@ -365,6 +374,8 @@ export class PlotGroup {
     const xyKey = new Map<string, XYData>(f.xy.map((p) => [p.key, p]));
     for (const x of this.xy) if (xyKey.has(x.plot.def.id)) x.plot.draw(xyKey.get(x.plot.def.id));
     const ms = performance.now() - t0;
+    this.lastDrawAt = performance.now();
+    this.lastDrawMs = ms;
     this.frames++;
     const now = performance.now();
     if (now - this.fpsT0 >= 1000) {
