@@ -14,6 +14,7 @@ add_library(robustlab_server
   src/handlers_runs.cpp
   src/handlers_series.cpp
   src/handlers_reports.cpp
+  src/handlers_history.cpp
   src/handlers_hardware.cpp
   src/handlers_static.cpp
   src/api.cpp

@@ -72,6 +72,20 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // Tags and notes on runs (db/src/history.cpp).
+    Migration{"0003-run-annotations", R"sql(
+CREATE TABLE run_tags (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  tag TEXT NOT NULL,
+  PRIMARY KEY (run_id, tag)
+);
+CREATE INDEX run_tags_by_tag ON run_tags(tag);
+CREATE TABLE run_notes (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  notes TEXT NOT NULL,
+  updated_at TEXT NOT NULL
+);
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

@@ -36,6 +36,12 @@ Response postHardwareEstop(ApiServices& svc, RouteContext& ctx);
 // The hardware lease of a run and its client notifications (POST /api/runs with backend "hardware").
 RunHooks hardwareHooks(ApiServices& svc, const lab::Experiment& experiment);
 
+// handlers_history.cpp
+Response getHistory(ApiServices& svc, RouteContext& ctx);
+Response getRunAnnotations(ApiServices& svc, RouteContext& ctx);
+Response putRunAnnotations(ApiServices& svc, RouteContext& ctx);
+Response getRobot(ApiServices& svc, RouteContext& ctx);
+
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);
 

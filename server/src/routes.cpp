@@ -39,6 +39,12 @@ const std::array kRoutes = {
     Route{"GET", "/api/runs/{id}/report.html", A::read_run, R::run, getRunReport, "the run's report (HTML)"},
     Route{"GET", "/api/compare", A::read_run, R::none, getCompare, "several runs on a common time grid"},
     Route{"GET", "/api/compare/report.html", A::read_run, R::none, getCompareReport, "a comparison report (HTML)"},
+    // History as a dashboard (handlers_history.cpp)
+    Route{"GET", "/api/history", A::read_run, R::none, getHistory,
+          "runs with metric columns, tags and notes: sort by any metric, search by controller, tag and gain"},
+    Route{"GET", "/api/runs/{id}/annotations", A::read_run, R::run, getRunAnnotations, "a run's tags and notes"},
+    Route{"PUT", "/api/runs/{id}/annotations", A::control_run, R::run, putRunAnnotations, "set a run's tags and notes"},
+    Route{"GET", "/api/robots/{name}", A::catalogue, R::none, getRobot, "a robot description (URDF) for the 3D view"},
     // Hardware
     Route{"GET", "/api/hardware", A::read_hardware, R::none, getHardware, "the arm: owner, torque, bus health, events"},
     Route{"POST", "/api/hardware/estop", A::estop, R::none, postHardwareEstop,
