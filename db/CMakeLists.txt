@@ -5,6 +5,7 @@ add_library(robustlab_db
   src/sqlite.cpp
   src/migrations.cpp
   src/database.cpp
+  src/studies.cpp
   src/history.cpp
 )
 add_library(robustlab::db ALIAS robustlab_db)

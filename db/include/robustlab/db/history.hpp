@@ -1,6 +1,6 @@
 // The run history as a dashboard: tags and notes on runs, and a run list that
 // filters by tag, controller, scenario, status and gain values and sorts by any
-// metric (tables run_tags and run_notes, migration "0003-run-annotations").
+// metric (tables run_tags and run_notes, migration "0004-run-annotations").
 #pragma once
 
 #include "robustlab/db/database.hpp"
