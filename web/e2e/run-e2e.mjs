@@ -399,6 +399,35 @@ try {
     await page.waitForFunction((f) => Math.abs(Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin) - f) < 1e-6, full);
   });
 
+  await step('history as a dashboard: metric columns sorted by a click, tags and notes, search by gain and tag', async () => {
+    await page.click('a.tab[data-tab="history"]');
+    await page.waitForSelector(`tr[data-run="${run2}"] td[data-metric="rmse"]`);
+    await page.click('th button[data-sort="rmse"]');
+    await page.waitForSelector('table.runs[data-sort="rmse"]');
+    const vals = await page.$$eval('tr[data-run] td[data-metric="rmse"]', (t) => t.map((x) => Math.abs(Number(x.textContent))).filter((v) => Number.isFinite(v)));
+    assert(vals.length >= 2 && vals.every((v, i) => i === 0 || vals[i - 1] <= v * (1 + 1e-3) + 1e-12), `rmse column not ascending: ${vals}`);
+    await page.click(`button[data-annotate="${run2}"]`);
+    await page.fill('#annot-tags', 'tuned, week 3');
+    await page.fill('#annot-notes', 'k = 6 settles fast');
+    await page.click('dialog[open] [data-action="confirm"]');
+    await page.waitForSelector(`tr[data-run="${run2}"] .chip[data-tag="tuned"]`);
+    await page.fill('#f-tag', 'tuned');
+    await page.dispatchEvent('#f-tag', 'change');
+    await page.waitForFunction((id) => [...document.querySelectorAll('tr[data-run]')].map((r) => r.dataset.run).join() === String(id), run2);
+    await page.fill('#f-tag', '');
+    await page.dispatchEvent('#f-tag', 'change');
+    await page.fill('#f-search', 'smc k=6');
+    await page.waitForFunction(() => {
+      const rows = [...document.querySelectorAll('tr[data-run]')];
+      return rows.length > 0 && rows.every((r) => /k 6, /.test(r.querySelector('.gains')?.textContent ?? ''));
+    });
+    await page.fill('#f-search', 'k>>');
+    await page.waitForSelector('[data-testid="history-error"]');
+    assert(/gain condition/.test((await page.textContent('[data-testid="history-error"]')) ?? ''), 'a malformed search is not explained');
+    await page.fill('#f-search', '');
+    await page.click('th button[data-sort="id"]');
+  });
+
   await step('history filters and delete with confirmation', async () => {
     await page.click('a.tab[data-tab="history"]');
     await page.waitForSelector(`tr[data-run="${run2}"]`);

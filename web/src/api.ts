@@ -3,6 +3,7 @@ import { apiErrorFrom } from './lib/errors';
 import type { HardwareStatus } from './lib/hardware';
 import type {
   CompareResult,
+  HistoryRow,
   ConditionsResult,
   ControllerInfo,
   RunDetail,
@@ -44,6 +45,8 @@ export const api = {
     call<ConditionsResult>('POST', '/api/conditions', { scenario, controller, params }),
   start: (req: StartRequest) => call<{ id: number }>('POST', '/api/runs', req),
   runs: (query: string) => call<{ total: number; runs: RunSummary[] }>('GET', `/api/runs?${query}`),
+  history: (query: string) => call<{ total: number; runs: HistoryRow[] }>('GET', `/api/history?${query}`),
+  annotate: (id: number, a: { tags?: string[]; notes?: string }) => call<{ tags: string[]; notes: string }>('PUT', `/api/runs/${id}/annotations`, a),
   run: (id: number) => call<RunDetail>('GET', `/api/runs/${id}`),
   patch: (id: number, params: Record<string, number | number[]>) =>
     call<{ applied: Record<string, number[]> }>('PATCH', `/api/runs/${id}/params`, params),

@@ -15,6 +15,10 @@ describe('run-history filters → query string', () => {
   it('keeps limit within what labd serves', () => {
     expect(historyQuery({ limit: 9999 })).toBe('limit=500&offset=0');
   });
+  it('encodes the dashboard query: tag, search, sort by a metric of a joint (GET /api/history)', () => {
+    expect(historyQuery({ tag: 'week 3', q: 'smc k>2', sort: 'rmse', order: 'asc', joint: '2' })).toBe('tag=week+3&q=smc+k%3E2&sort=rmse&order=asc&joint=2&limit=50&offset=0');
+    expect(filtersFromHash(filtersToHash({ sort: 'tv', order: 'desc', q: 'x' }))).toEqual({ sort: 'tv', order: 'desc', q: 'x' });
+  });
   it('escapes values', () => {
     expect(historyQuery({ scenario: 'a b&c' })).toBe('scenario=a+b%26c&limit=50&offset=0');
   });

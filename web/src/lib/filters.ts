@@ -8,6 +8,15 @@ export interface HistoryFilters {
   /** inclusive local dates "YYYY-MM-DD" */
   from?: string;
   to?: string;
+  /** a tag, exactly */
+  tag?: string;
+  /** search words and gain conditions: "smc k>2 tuned" */
+  q?: string;
+  /** "id", "duration" or a metric name */
+  sort?: string;
+  order?: 'asc' | 'desc';
+  /** 1-based joint of the sorted metric; empty = the largest over the joints */
+  joint?: string;
   limit?: number;
   offset?: number;
 }
@@ -25,6 +34,11 @@ export function historyQuery(f: HistoryFilters): string {
   if (f.scenario) p.set('scenario', f.scenario);
   if (f.controller) p.set('controller', f.controller);
   if (f.status) p.set('status', f.status);
+  if (f.tag) p.set('tag', f.tag);
+  if (f.q) p.set('q', f.q);
+  if (f.sort && f.sort !== 'id') p.set('sort', f.sort);
+  if (f.order) p.set('order', f.order);
+  if (f.joint) p.set('joint', f.joint);
   const dated = !!(f.from || f.to);
   p.set('limit', String(dated ? DATED_LIMIT : Math.min(f.limit ?? 50, DATED_LIMIT)));
   p.set('offset', String(dated ? 0 : f.offset ?? 0));
@@ -57,10 +71,12 @@ export function filtersToHash(f: HistoryFilters): string {
 export function filtersFromHash(q: string): HistoryFilters {
   const p = new URLSearchParams(q.startsWith('?') ? q.slice(1) : q);
   const f: HistoryFilters = {};
-  for (const k of ['scenario', 'controller', 'status', 'from', 'to'] as const) {
+  for (const k of ['scenario', 'controller', 'status', 'from', 'to', 'tag', 'q', 'sort', 'joint'] as const) {
     const v = p.get(k);
     if (v) f[k] = v;
   }
+  const o = p.get('order');
+  if (o === 'asc' || o === 'desc') f.order = o;
   const lim = Number(p.get('limit'));
   if (lim > 0) f.limit = lim;
   const off = Number(p.get('offset'));

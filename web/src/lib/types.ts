@@ -155,3 +155,12 @@ export interface ApiErrorBody {
   detail?: string;
   allowed?: string[];
 }
+
+/** A row of GET /api/history: the summary, starting gains, metrics per joint, tags and notes. */
+export interface HistoryRow extends RunSummary {
+  params: Record<string, number[]>;
+  metrics: Record<string, (number | null)[]>;
+  joints: string[];
+  tags: string[];
+  notes: string;
+}
