@@ -115,3 +115,17 @@ export function layoutTags(items: { x: number; n: number; kind: string }[], rows
   }
   return out;
 }
+
+/** Per-plot markers from a run's metrics: rise and settling time on each joint's error plot (e1, e2, ...). */
+export function metricMarkers(metrics: { metrics: Record<string, number | null> }[] | null | undefined): Map<string, { t: number; label: string; kind: string }[]> {
+  const local = new Map<string, { t: number; label: string; kind: string }[]>();
+  (metrics ?? []).forEach((jm, j) => {
+    const ms: { t: number; label: string; kind: string }[] = [];
+    const rise = jm.metrics?.rise_time;
+    const settle = jm.metrics?.settling_time;
+    if (typeof rise === 'number' && Number.isFinite(rise)) ms.push({ t: rise, label: `rise ${rise.toFixed(2)} s`, kind: 'metric' });
+    if (typeof settle === 'number' && Number.isFinite(settle)) ms.push({ t: settle, label: `settled ${settle.toFixed(2)} s`, kind: 'metric' });
+    if (ms.length) local.set(`e${j + 1}`, ms);
+  });
+  return local;
+}

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { nearestSatisfying, type Evaluate } from './nearest';
 import { FormState, parseField } from './formstate';
-import { runAgainRequest } from './runagain';
+import { runAgainRequest, simBesideRequest } from './runagain';
 import type { ParamSpec, RunDetail } from './types';
 
 const spec = (name: string, o: Partial<ParamSpec> = {}): ParamSpec => ({ name, symbol: name, unit: '', shape: 'per_joint', default: 1, min: 0, max: 1e6, min_exclusive: true, tunable: true, description: '', equation: '', ...o });
@@ -62,5 +62,12 @@ describe('run again (finding 8)', () => {
     expect(runAgainRequest(d)).toEqual({ scenario: 'ch2-regulation', controller: 'smc', params: { k: [3, 4] }, duration: 2.5, mode: 'fast', seed: 7 });
     const hw = runAgainRequest({ ...d, mode: 'realtime', speed: 2, backend: 'hardware' } as RunDetail);
     expect(hw).toMatchObject({ mode: 'realtime', speed: 1, backend: 'hardware', seed: 7 });
+  });
+});
+
+describe('sim beside real (new capability)', () => {
+  it('runs a hardware run\'s experiment in simulation with the same gains, duration and seed', () => {
+    const d = { id: 9, scenario: 'ch5-cool-absmc', controller: 'absmc_pid', params: { c1: [1, 2, 3] }, duration: 20, mode: 'realtime', speed: 1, seed: 4, backend: 'hardware' } as unknown as RunDetail;
+    expect(simBesideRequest(d)).toEqual({ scenario: 'ch5-cool-absmc', controller: 'absmc_pid', params: { c1: [1, 2, 3] }, duration: 20, mode: 'fast', seed: 4 });
   });
 });

@@ -230,3 +230,27 @@ export function parseChoice(text: string | null): PlotChoice {
     return c;
   }
 }
+
+/**
+ * The plots of a run as the user chose them, with the XY plots the menu offers (phase portrait
+ * per joint, the task-space path): what the live view shows.
+ */
+export function runPlots(channels: (Channel | string)[], joints: string[] | undefined, choice: PlotChoice, params: { name: string; description: string }[], values: Record<string, number[]>) {
+  const infos = channelInfos(channels);
+  const names = infos.map((i) => i.name);
+  const defaults = defaultPlots(channels, joints, choice.overlay);
+  const xyOf = (x: string, y: string, id: string): XYPlotDef | null => {
+    const m = /^phase(\d+)$/.exec(id);
+    if (m) return phasePortrait(Number(m[1]), names, slidingSlope(params, values, Number(m[1])), joints);
+    if (id === 'task-path') return taskPath(infos);
+    const ix = infos.find((i) => i.name === x);
+    const iy = infos.find((i) => i.name === y);
+    return { kind: 'xy', id, title: `${y} against ${x}`, x: { channel: x, label: x, unit: ix?.unit ?? '' }, y: { channel: y, label: y, unit: iy?.unit ?? '' }, guides: [] };
+  };
+  const shown = applyChoice(defaults, choice, infos, xyOf);
+  const suggestions: { id: string; x: string; y: string; title: string }[] = [];
+  for (let j = 1; names.includes(`q${j}`); j++) if (phasePortrait(j, names, null, joints)) suggestions.push({ id: `phase${j}`, x: `e${j}`, y: `dq${j}-dqd${j}`, title: `phase portrait, joint ${j}` });
+  const tp = taskPath(infos);
+  if (tp) suggestions.push({ id: tp.id, x: tp.x.channel, y: tp.y.channel, title: tp.title });
+  return { defaults, shown, infos, suggestions };
+}

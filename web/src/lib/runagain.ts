@@ -31,3 +31,12 @@ export function runAgainRequest(d: RunDetail & { ideal?: boolean }): StartBody {
   if (d.ideal === true) req.ideal = true;
   return req;
 }
+
+/** The same experiment in simulation, as fast as possible: to overlay a hardware run with its simulated twin. */
+export function simBesideRequest(d: RunDetail & { ideal?: boolean }): StartBody {
+  const req = runAgainRequest(d);
+  delete req.backend;
+  delete req.speed;
+  req.mode = 'fast';
+  return req;
+}

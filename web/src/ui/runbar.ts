@@ -16,6 +16,8 @@ export interface RunBarState {
   /** why Start is not possible right now, or null */
   blocked: string | null;
   canRunAgain: boolean;
+  /** a stored hardware run: offer its simulated twin */
+  canSimBeside?: boolean;
   cause: string;
   readout: string;
 }
@@ -33,6 +35,7 @@ export class RunBar {
   readonly startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'start', 'aria-keyshortcuts': 'Control+Enter' }, '▶ Start ', h('kbd', null, 'Ctrl+Enter'));
   readonly stopBtn = h('button', { type: 'button', class: 'btn btn-danger', id: 'stop', disabled: true, 'aria-keyshortcuts': 'Control+.' }, '■ Stop ', h('kbd', null, 'Ctrl+.'));
   readonly againBtn = h('button', { type: 'button', class: 'btn', id: 'run-again', hidden: true, title: 'Start a new run with the same starting gains, duration, mode, speed, seed and backend' }, '↻ Run again');
+  readonly simBtn = h('button', { type: 'button', class: 'btn', id: 'sim-beside', hidden: true, title: 'Run the same experiment, gains and seed in simulation and overlay it on this hardware run' }, '⧉ Simulate beside it');
   private info = h('span', { class: 'runbar-info' });
   private time = h('span', { class: 'run-time', id: 'run-time' });
   readonly progress = h('progress', { id: 'progress', max: 1, value: 0, 'aria-label': 'Run progress' });
@@ -44,12 +47,14 @@ export class RunBar {
   onStart: () => void = () => {};
   onStop: () => void = () => {};
   onRunAgain: () => void = () => {};
+  onSimBeside: () => void = () => {};
 
   constructor() {
-    this.el = h('div', { class: 'runbar', id: 'runbar', role: 'region', 'aria-label': 'Run controls' }, this.startBtn, this.stopBtn, this.againBtn, this.info, this.time, this.progress, this.blocked, h('span', { class: 'spacer' }), this.readout, this.keysBtn, this.keys);
+    this.el = h('div', { class: 'runbar', id: 'runbar', role: 'region', 'aria-label': 'Run controls' }, this.startBtn, this.stopBtn, this.againBtn, this.simBtn, this.info, this.time, this.progress, this.blocked, h('span', { class: 'spacer' }), this.readout, this.keysBtn, this.keys);
     this.startBtn.addEventListener('click', () => this.onStart());
     this.stopBtn.addEventListener('click', () => this.onStop());
     this.againBtn.addEventListener('click', () => this.onRunAgain());
+    this.simBtn.addEventListener('click', () => this.onSimBeside());
     this.keysBtn.addEventListener('click', () => {
       this.keys.hidden = !this.keys.hidden;
       this.keysBtn.setAttribute('aria-expanded', String(!this.keys.hidden));
@@ -84,12 +89,13 @@ export class RunBar {
   render(s: RunBarState): void {
     this.startBtn.disabled = s.running || !!s.blocked;
     this.stopBtn.disabled = !s.running;
-    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
+    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.canSimBeside, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
     if (key === this.lastKey) return this.tick(s.t, s.duration, s.status, s.readout);
     this.lastKey = key;
     this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
     this.stopBtn.disabled = !s.running;
     this.againBtn.hidden = !s.canRunAgain;
+    this.simBtn.hidden = !s.canSimBeside;
     this.blocked.textContent = s.blocked ?? '';
     this.blocked.hidden = !s.blocked;
     const sum = s.summary;

@@ -2,18 +2,18 @@
 // (plots, events legend, metrics), under the run bar. A run streams through the data worker;
 // a stored run is drawn from its series the same way.
 import { api, wsUrl } from '../../api';
-import { failing, needsConfirmation } from '../../lib/conditions';
 import { ApiError, errorMessage } from '../../lib/errors';
-import { markerEvents, plantChanges } from '../../lib/markers';
+import { markerEvents, metricMarkers, plantChanges } from '../../lib/markers';
 import { plainWords } from '../../lib/plain';
-import { applyChoice, channelInfos, choiceKey, defaultPlots, parseChoice, phasePortrait, slidingSlope, taskPath, type PlotChoice, type XYPlotDef } from '../../lib/plotdefs';
-import { runAgainRequest, type StartBody } from '../../lib/runagain';
+import { choiceKey, parseChoice, runPlots, type PlotChoice } from '../../lib/plotdefs';
+import { runAgainRequest, simBesideRequest, type StartBody } from '../../lib/runagain';
+import { navigate } from '../../app/router';
 import { initialValues, type ParamValues } from '../../lib/schema';
 import type { Channel, ConditionsResult, ControllerInfo, JointMetrics, RunDetail, RunEvent, RunSummary, Scenario } from '../../lib/types';
 import { exportLinks, metricsTable } from '../common';
-import { clear, confirmDialog, h, toast } from '../dom';
+import { clear, h, toast } from '../dom';
+import { confirmLiveChange, confirmStart } from './dialogs';
 import { PlotChooser } from '../plots/chooser';
-import type { PlotMarker } from '../plots/draw-markers';
 import { PlotGroup } from '../plots/group';
 import { RunBar } from '../runbar';
 import { body, ConditionsPanel } from './conditions';
@@ -102,6 +102,7 @@ export class LiveView {
     this.runbar.onStart = () => void this.start();
     this.runbar.onStop = () => void this.stop();
     this.runbar.onRunAgain = () => void this.runAgain();
+    this.runbar.onSimBeside = () => void this.simBeside();
     this.runbar.bindKeys(() => !this.el.hidden);
     this.params.onValidity = () => this.onValidity();
     this.params.onCommit = (name, next, prev) => void this.onCommit(name, next, prev);
@@ -221,12 +222,7 @@ export class LiveView {
     const before = new Set((this.appliedConds?.conditions ?? []).filter((c) => c.holds).map((c) => c.id));
     const broken = (r?.conditions ?? []).filter((c) => !c.holds && before.has(c.id));
     if (broken.length) {
-      const ok = await confirmDialog(
-        'This change breaks a stability condition',
-        h('div', null, h('p', null, `Changing ${name} to ${next.join(', ')} during the run violates:`), h('ul', { class: 'cond-list' }, broken.map((c) => h('li', { class: 'cond fails' }, h('span', { class: 'eq' }, c.equation), ' ', c.statement))), h('p', null, 'The run may diverge. Apply it anyway?')),
-        'Apply anyway',
-        true,
-      );
+      const ok = await confirmLiveChange(name, next, broken);
       if (!ok) {
         this.params.revert(name, this.applied[name] ?? prev);
         this.condContext();
@@ -255,20 +251,8 @@ export class LiveView {
 
   // ---------- runs ----------
 
-  private async confirmConditions(cond: ConditionsResult | null): Promise<boolean> {
-    if (!needsConfirmation(cond)) return true;
-    const fails = failing(cond);
-    return confirmDialog(
-      'Stability conditions fail',
-      h(
-        'div',
-        null,
-        h('p', null, `These gains violate ${fails.length} stability condition${fails.length === 1 ? '' : 's'}. The conditions are sufficient, not necessary: the run may still converge, or it may diverge.`),
-        h('ul', { class: 'cond-list' }, fails.map((c) => h('li', { class: 'cond fails' }, h('span', { class: 'eq' }, c.equation), ' ', c.statement))),
-      ),
-      'Start anyway',
-      true,
-    );
+  private confirmConditions(cond: ConditionsResult | null): Promise<boolean> {
+    return confirmStart(cond);
   }
 
   private async start(): Promise<void> {
@@ -310,6 +294,27 @@ export class LiveView {
     const cond = await this.conds.evaluate();
     if (!(await this.confirmConditions(cond))) return;
     await this.launch(req, cond);
+  }
+
+  /** Sim beside real: the hardware run's experiment in simulation, then both overlaid in Compare. */
+  private async simBeside(): Promise<void> {
+    const d = this.run?.detail;
+    if (!d || d.backend !== 'hardware') return;
+    this.runbar.simBtn.disabled = true;
+    try {
+      const { id } = await api.start(simBesideRequest(d));
+      toast(`Simulating run ${d.id} as run ${id}…`, 'info');
+      for (let i = 0; i < 600; i++) {
+        const s = await api.run(id);
+        if (s.status !== 'running' && s.stored !== false) break;
+        await new Promise((r) => setTimeout(r, 200));
+      }
+      navigate(`#/compare?ids=${d.id},${id}`);
+    } catch (e) {
+      toast(errorMessage(e, 'Simulating beside the hardware run'), 'error');
+    } finally {
+      this.runbar.simBtn.disabled = false;
+    }
   }
 
   private async stop(): Promise<void> {
@@ -471,25 +476,7 @@ export class LiveView {
     const scen = run.summary?.scenario ?? this.scenario?.id ?? '';
     const ctrl = run.summary?.controller ?? this.controller?.id ?? '';
     this.choice = parseChoice(localStorage.getItem(choiceKey(scen, ctrl)));
-    const joints = this.scenario?.joints ?? run.joints;
-    const infos = channelInfos(run.channels);
-    const names = infos.map((i) => i.name);
-    const defaults = defaultPlots(run.channels, joints, this.choice.overlay);
-    const ctrlInfo = this.controllers.get(ctrl);
-    const values = run.detail?.params ?? this.applied;
-    const xyOf = (x: string, y: string, id: string): XYPlotDef | null => {
-      const m = /^phase(\d+)$/.exec(id);
-      if (m) return phasePortrait(Number(m[1]), names, slidingSlope(ctrlInfo?.params ?? [], values, Number(m[1])), joints);
-      if (id === 'task-path') return taskPath(infos);
-      const ix = infos.find((i) => i.name === x);
-      const iy = infos.find((i) => i.name === y);
-      return { kind: 'xy', id, title: `${y} against ${x}`, x: { channel: x, label: x, unit: ix?.unit ?? '' }, y: { channel: y, label: y, unit: iy?.unit ?? '' }, guides: [] };
-    };
-    const shown = applyChoice(defaults, this.choice, infos, xyOf);
-    const suggestions = [];
-    for (let j = 1; names.includes(`q${j}`); j++) if (phasePortrait(j, names, null, joints)) suggestions.push({ id: `phase${j}`, x: `e${j}`, y: `dq${j}-dqd${j}`, title: `phase portrait, joint ${j}` });
-    const tp = taskPath(infos);
-    if (tp) suggestions.push({ id: tp.id, x: tp.x.channel, y: tp.y.channel, title: tp.title });
+    const { defaults, shown, infos, suggestions } = runPlots(run.channels, this.scenario?.joints ?? run.joints, this.choice, this.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied);
     this.plots.setDefs(shown);
     this.chooser.set(this.choice, { defaults, shown, channels: infos, suggestions });
     this.refreshMarkers();
@@ -502,15 +489,7 @@ export class LiveView {
     const m = markerEvents(run.events as (RunEvent & Record<string, unknown>)[], plant, run.duration);
     this.plots.setEvents(m);
     this.eventList.render(m, run.live ? 'No changes yet — change a gain marked "live" to tune.' : 'No gain changes.');
-    const local = new Map<string, PlotMarker[]>();
-    (run.metrics ?? []).forEach((jm, j) => {
-      const ms: PlotMarker[] = [];
-      const rise = jm.metrics?.rise_time;
-      const settle = jm.metrics?.settling_time;
-      if (typeof rise === 'number' && Number.isFinite(rise)) ms.push({ t: rise, label: `rise ${rise.toFixed(2)} s`, kind: 'metric' });
-      if (typeof settle === 'number' && Number.isFinite(settle)) ms.push({ t: settle, label: `settled ${settle.toFixed(2)} s`, kind: 'metric' });
-      if (ms.length) local.set(`e${j + 1}`, ms);
-    });
+    const local = metricMarkers(run.metrics);
     this.plots.setLocalMarkers(local);
   }
 
@@ -523,7 +502,7 @@ export class LiveView {
     this.options.sync();
     for (const el of [this.scenarioSel, this.controllerSel]) el.disabled = this.isRunning;
     const blocked = !this.controller ? 'Pick a controller first.' : this.params.state.blockReason();
-    this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, canRunAgain: !!run?.detail && !this.isRunning, cause: run?.cause ?? '', readout: this.readoutText() });
+    this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, canRunAgain: !!run?.detail && !this.isRunning, canSimBeside: !!run?.detail && !this.isRunning && run.detail.backend === 'hardware', cause: run?.cause ?? '', readout: this.readoutText() });
     document.title = run ? `Run #${run.id} · ${run.status} — RobustLab` : 'RobustLab';
   }
 
