@@ -72,6 +72,60 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // Studies: gain sweeps, Monte Carlo and tuning (db/src/studies.cpp).
+    Migration{"0003-studies", R"sql(
+CREATE TABLE studies (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL,
+  kind TEXT NOT NULL,
+  title TEXT NOT NULL DEFAULT '',
+  scenario TEXT NOT NULL,
+  controller TEXT NOT NULL,
+  hash TEXT NOT NULL,
+  spec TEXT NOT NULL,
+  total INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  updated_at TEXT NOT NULL,
+  result TEXT NOT NULL DEFAULT '{}',
+  UNIQUE (name, kind)
+);
+CREATE TABLE study_runs (
+  study_id INTEGER NOT NULL REFERENCES studies(id) ON DELETE CASCADE,
+  idx INTEGER NOT NULL,
+  point INTEGER NOT NULL,
+  plant INTEGER NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  t_end REAL NOT NULL,
+  steps INTEGER NOT NULL,
+  cause TEXT NOT NULL,
+  params TEXT NOT NULL,
+  plant_values TEXT NOT NULL,
+  conditions_hold INTEGER NOT NULL,
+  feasible INTEGER NOT NULL,
+  violations TEXT NOT NULL,
+  objective REAL,
+  objectives TEXT NOT NULL,
+  metrics TEXT NOT NULL,
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  PRIMARY KEY (study_id, idx)
+) WITHOUT ROWID;
+)sql"},
+    // Tags and notes on runs (db/src/history.cpp).
+    Migration{"0004-run-annotations", R"sql(
+CREATE TABLE run_tags (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  tag TEXT NOT NULL,
+  PRIMARY KEY (run_id, tag)
+);
+CREATE INDEX run_tags_by_tag ON run_tags(tag);
+CREATE TABLE run_notes (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  notes TEXT NOT NULL,
+  updated_at TEXT NOT NULL
+);
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.
