@@ -68,5 +68,7 @@ void registerCatalogueCommands(CLI::App& app, Context& ctx, Commands& commands);
 void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);        // run, compare
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
 void registerUsersCommands(CLI::App& app, Context& ctx, Commands& commands);      // users ...
+void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
+void registerTuneCommands(CLI::App& app, Context& ctx, Commands& commands);       // tune
 
 }  // namespace rl::cli

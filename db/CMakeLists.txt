@@ -12,6 +12,8 @@ add_library(robustlab_db
   src/sessions.cpp
   src/audit.cpp
   src/bookings.cpp
+  src/studies.cpp
+  src/history.cpp
 )
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

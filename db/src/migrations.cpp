@@ -72,9 +72,61 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // Studies: gain sweeps, Monte Carlo and tuning (db/src/studies.cpp).
+    Migration{"0003-studies", R"sql(
+CREATE TABLE studies (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL,
+  kind TEXT NOT NULL,
+  title TEXT NOT NULL DEFAULT '',
+  scenario TEXT NOT NULL,
+  controller TEXT NOT NULL,
+  hash TEXT NOT NULL,
+  spec TEXT NOT NULL,
+  total INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  updated_at TEXT NOT NULL,
+  result TEXT NOT NULL DEFAULT '{}',
+  UNIQUE (name, kind)
+);
+CREATE TABLE study_runs (
+  study_id INTEGER NOT NULL REFERENCES studies(id) ON DELETE CASCADE,
+  idx INTEGER NOT NULL,
+  point INTEGER NOT NULL,
+  plant INTEGER NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  t_end REAL NOT NULL,
+  steps INTEGER NOT NULL,
+  cause TEXT NOT NULL,
+  params TEXT NOT NULL,
+  plant_values TEXT NOT NULL,
+  conditions_hold INTEGER NOT NULL,
+  feasible INTEGER NOT NULL,
+  violations TEXT NOT NULL,
+  objective REAL,
+  objectives TEXT NOT NULL,
+  metrics TEXT NOT NULL,
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  PRIMARY KEY (study_id, idx)
+) WITHOUT ROWID;
+)sql"},
+    // Tags and notes on runs (db/src/history.cpp).
+    Migration{"0004-run-annotations", R"sql(
+CREATE TABLE run_tags (
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  tag TEXT NOT NULL,
+  PRIMARY KEY (run_id, tag)
+);
+CREATE INDEX run_tags_by_tag ON run_tags(tag);
+CREATE TABLE run_notes (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  notes TEXT NOT NULL,
+  updated_at TEXT NOT NULL
     // Accounts (db/src/accounts.cpp, db/src/sessions.cpp): users, classes, sign-in
     // sessions and API tokens; secrets are stored as digests only.
-    Migration{"0003-accounts", R"sql(
+    Migration{"0005-accounts", R"sql(
 CREATE TABLE classes (
   name TEXT PRIMARY KEY COLLATE NOCASE,
   title TEXT NOT NULL DEFAULT '',
@@ -113,7 +165,7 @@ CREATE TABLE api_tokens (
 CREATE INDEX api_tokens_by_user ON api_tokens(user_id);
 )sql"},
     // The audit log (db/src/audit.cpp). No foreign keys: rows outlive users and runs.
-    Migration{"0004-audit", R"sql(
+    Migration{"0006-audit", R"sql(
 CREATE TABLE audit (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   at TEXT NOT NULL,
@@ -132,7 +184,7 @@ CREATE INDEX audit_by_class ON audit(class COLLATE NOCASE);
 )sql"},
     // Who a run belongs to: its owner (id and name at the time), their class,
     // and whether the owner shared it with everyone signed in.
-    Migration{"0005-run-owner", R"sql(
+    Migration{"0007-run-owner", R"sql(
 ALTER TABLE runs ADD COLUMN owner_id INTEGER;
 ALTER TABLE runs ADD COLUMN owner TEXT NOT NULL DEFAULT '';
 ALTER TABLE runs ADD COLUMN class TEXT NOT NULL DEFAULT '';
@@ -141,7 +193,7 @@ CREATE INDEX runs_by_owner ON runs(owner_id);
 CREATE INDEX runs_by_class ON runs(class);
 )sql"},
     // The arm's calendar (db/src/bookings.cpp): published slots, their holder, the queue.
-    Migration{"0006-hardware-bookings", R"sql(
+    Migration{"0008-hardware-bookings", R"sql(
 CREATE TABLE hw_slots (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   starts REAL NOT NULL,

@@ -342,6 +342,18 @@ db::RunVisibility runVisibility(const RouteContext& ctx) {
   return v;
 }
 
+json youMay(const RouteContext& ctx, const db::RunRecord& r) {
+  if (!ctx.authz) return nullptr;
+  const ResourceOwner owner{r.ownerId, r.className, r.shared};
+  json may = json::object();
+  for (auto [key, action] : {std::pair{"control", Action::control_run}, std::pair{"delete", Action::delete_run},
+                             std::pair{"share", Action::share_run}}) {
+    const Decision d = ctx.decide(action, &owner);
+    may[key] = d.allowed ? json(true) : json(d.reason);
+  }
+  return may;
+}
+
 void requireRun(ApiServices& svc, const RouteContext& ctx, Action action, long long id) {
   if (!ctx.authz) return;
   auto r = svc.db.getRun(id, false);

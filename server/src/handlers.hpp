@@ -70,6 +70,11 @@ Response postBooking(ApiServices& svc, RouteContext& ctx);
 Response deleteBooking(ApiServices& svc, RouteContext& ctx);
 Response postQueue(ApiServices& svc, RouteContext& ctx);
 Response deleteQueue(ApiServices& svc, RouteContext& ctx);
+// handlers_history.cpp
+Response getHistory(ApiServices& svc, RouteContext& ctx);
+Response getRunAnnotations(ApiServices& svc, RouteContext& ctx);
+Response putRunAnnotations(ApiServices& svc, RouteContext& ctx);
+Response getRobot(ApiServices& svc, RouteContext& ctx);
 
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);

@@ -149,16 +149,7 @@ Response listRuns(ApiServices& svc, RouteContext& ctx) {
     }
     json j = summaryJson(r);
     // What the asker may do with each run (the dashboard disables the rest, with the reason).
-    if (ctx.authz) {
-      const ResourceOwner owner{r.ownerId, r.className, r.shared};
-      json may = json::object();
-      for (auto [key, action] : {std::pair{"control", Action::control_run}, std::pair{"delete", Action::delete_run},
-                                 std::pair{"share", Action::share_run}}) {
-        const Decision dec = ctx.decide(action, &owner);
-        may[key] = dec.allowed ? json(true) : json(dec.reason);
-      }
-      j["you_may"] = may;
-    }
+    if (ctx.authz) j["you_may"] = youMay(ctx, r);
     out.push_back(std::move(j));
   }
   return jsonResponse(200, {{"total", total}, {"runs", out}});
@@ -177,14 +168,7 @@ Response getRun(ApiServices& svc, RouteContext& ctx) {
   // What the asker may do with it (the dashboard disables the rest, with the reason).
   if (auto stored = svc.db.getRun(id, false)) {
     j["shared"] = stored->shared;
-    const ResourceOwner owner{stored->ownerId, stored->className, stored->shared};
-    json may = json::object();
-    for (auto [key, action] : {std::pair{"control", Action::control_run}, std::pair{"delete", Action::delete_run},
-                               std::pair{"share", Action::share_run}}) {
-      const Decision dec = ctx.decide(action, &owner);
-      may[key] = dec.allowed ? json(true) : json(dec.reason);
-    }
-    j["you_may"] = may;
+    if (ctx.authz) j["you_may"] = youMay(ctx, *stored);
   }
   return jsonResponse(200, j);
 }

@@ -18,6 +18,8 @@ export interface RunBarState {
   /** why this user may not stop (or change) the run on screen, or null (accounts) */
   stopRefused?: string | null;
   canRunAgain: boolean;
+  /** a stored hardware run: offer its simulated twin */
+  canSimBeside?: boolean;
   cause: string;
   readout: string;
 }
@@ -35,6 +37,7 @@ export class RunBar {
   readonly startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'start', 'aria-keyshortcuts': 'Control+Enter' }, '▶ Start ', h('kbd', null, 'Ctrl+Enter'));
   readonly stopBtn = h('button', { type: 'button', class: 'btn btn-danger', id: 'stop', disabled: true, 'aria-keyshortcuts': 'Control+.' }, '■ Stop ', h('kbd', null, 'Ctrl+.'));
   readonly againBtn = h('button', { type: 'button', class: 'btn', id: 'run-again', hidden: true, title: 'Start a new run with the same starting gains, duration, mode, speed, seed and backend' }, '↻ Run again');
+  readonly simBtn = h('button', { type: 'button', class: 'btn', id: 'sim-beside', hidden: true, title: 'Run the same experiment, gains and seed in simulation and overlay it on this hardware run' }, '⧉ Simulate beside it');
   private info = h('span', { class: 'runbar-info' });
   private time = h('span', { class: 'run-time', id: 'run-time' });
   readonly progress = h('progress', { id: 'progress', max: 1, value: 0, 'aria-label': 'Run progress' });
@@ -46,12 +49,14 @@ export class RunBar {
   onStart: () => void = () => {};
   onStop: () => void = () => {};
   onRunAgain: () => void = () => {};
+  onSimBeside: () => void = () => {};
 
   constructor() {
-    this.el = h('div', { class: 'runbar', id: 'runbar', role: 'region', 'aria-label': 'Run controls' }, this.startBtn, this.stopBtn, this.againBtn, this.info, this.time, this.progress, this.blocked, h('span', { class: 'spacer' }), this.readout, this.keysBtn, this.keys);
+    this.el = h('div', { class: 'runbar', id: 'runbar', role: 'region', 'aria-label': 'Run controls' }, this.startBtn, this.stopBtn, this.againBtn, this.simBtn, this.info, this.time, this.progress, this.blocked, h('span', { class: 'spacer' }), this.readout, this.keysBtn, this.keys);
     this.startBtn.addEventListener('click', () => this.onStart());
     this.stopBtn.addEventListener('click', () => this.onStop());
     this.againBtn.addEventListener('click', () => this.onRunAgain());
+    this.simBtn.addEventListener('click', () => this.onSimBeside());
     this.keysBtn.addEventListener('click', () => {
       this.keys.hidden = !this.keys.hidden;
       this.keysBtn.setAttribute('aria-expanded', String(!this.keys.hidden));
@@ -72,12 +77,28 @@ export class RunBar {
     });
   }
 
+  private lastKey = '';
+
+  /** Updates the time, progress and read-out only (called up to 10 times a second while streaming). */
+  tick(t: number, duration: number, status: string, readout: string): void {
+    const time = `${t.toFixed(2)} / ${fmtNum(duration)} s`;
+    if (this.time.textContent !== time) this.time.textContent = time;
+    const frac = status === 'completed' ? 1 : duration > 0 ? Math.min(1, t / duration) : 0;
+    if (Math.abs(this.progress.value - frac) > 0.002) this.progress.value = frac;
+    if (this.readout.textContent !== readout) this.readout.textContent = readout;
+  }
+
   render(s: RunBarState): void {
     this.startBtn.disabled = s.running || !!s.blocked;
+    this.stopBtn.disabled = !s.running;
+    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.canSimBeside, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
+    if (key === this.lastKey) return this.tick(s.t, s.duration, s.status, s.readout);
+    this.lastKey = key;
     this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
     this.stopBtn.disabled = !s.running || !!s.stopRefused;
     this.stopBtn.title = s.stopRefused ?? 'Stop the run (Ctrl+.)';
     this.againBtn.hidden = !s.canRunAgain;
+    this.simBtn.hidden = !s.canSimBeside;
     const note = s.blocked ?? (s.running && s.stopRefused ? s.stopRefused : null);
     this.blocked.textContent = note ?? '';
     this.blocked.hidden = !note;
@@ -96,10 +117,7 @@ export class RunBar {
         sum?.owner ? h('span', { class: 'run-owner muted', id: 'run-owner', 'data-owner': sum.owner, title: 'Who started the run' }, `by ${sum.owner}${sum.shared ? ' · shared' : ''}`) : null,
         s.cause ? h('span', { class: 'muted cause', title: s.cause }, s.cause) : null,
       );
-      this.time.textContent = `${s.t.toFixed(2)} / ${fmtNum(s.duration)} s`;
-      const frac = s.duration > 0 ? Math.min(1, s.t / s.duration) : 0;
-      this.progress.value = s.status === 'completed' ? 1 : frac;
     }
-    this.readout.textContent = s.readout;
+    this.tick(s.t, s.duration, s.status, s.readout);
   }
 }

@@ -1,4 +1,4 @@
-// The audit log (db/src/audit.cpp; migration "0004-audit"): one row per
+// The audit log (db/src/audit.cpp; migration "0006-audit"): one row per
 // sign-in, failed sign-in, run start/stop/delete, gain change, booking,
 // emergency stop and user change — who, when, from where, what. Each row is
 // committed before the request is answered (WAL: a committed row survives a

@@ -37,7 +37,7 @@ struct RunRecord {
   long long id = 0;
   std::string scenario, controller, status = "running", mode = "realtime";
   std::string backend = "sim";                 // "sim" or "hardware"
-  // Who it belongs to (migration 0005-run-owner): the owner's user id (0: the
+  // Who it belongs to (migration 0007-run-owner): the owner's user id (0: the
   // single-user mode or a run from before accounts) and name, their class, and
   // whether it is shared with everyone signed in.
   long long ownerId = 0;

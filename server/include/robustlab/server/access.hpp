@@ -142,6 +142,9 @@ nlohmann::json principalJson(const Principal& p);
 
 // The runs the asker may list (read_run of the table): all, or own / class / shared.
 db::RunVisibility runVisibility(const RouteContext& ctx);
+// {control, delete, share}: true, or the reason the table refuses it — what the
+// dashboard shows for a run (absent in single-user mode: null).
+nlohmann::json youMay(const RouteContext& ctx, const db::RunRecord& run);
 // ApiError 403 / 401 with the table's reason unless the asker may do `action`
 // on run `id` (nothing when the run does not exist: the handler answers 404).
 void requireRun(ApiServices& svc, const RouteContext& ctx, Action action, long long id);
