@@ -1,5 +1,6 @@
 find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)
 find_package(CLI11 CONFIG QUIET)
 
 # The API is a route table (src/routes.cpp) over handlers grouped by area
@@ -22,14 +23,17 @@ add_library(robustlab_server
   src/handlers_accounts.cpp
   src/handlers_audit.cpp
   src/handlers_bookings.cpp
+  src/handlers_camera.cpp
+  src/camera.cpp
   src/api.cpp
   src/report.cpp
+  src/tls.cpp
   src/http_server.cpp
 )
 add_library(robustlab::server ALIAS robustlab_server)
 target_include_directories(robustlab_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(robustlab_server PUBLIC robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
-                      Boost::system Threads::Threads PRIVATE robustlab_warnings)
+                      Boost::system OpenSSL::SSL OpenSSL::Crypto Threads::Threads PRIVATE robustlab_warnings)
 
 add_executable(labd labd.cpp)
 target_link_libraries(labd PRIVATE robustlab_server robustlab_warnings)

@@ -4,6 +4,7 @@
 //   labd [--port 8080] [--db data/robustlab.db] [--web DIR] [--bind 127.0.0.1]
 //        [--allow-origin ORIGIN]... [--scenarios DIR] [--threads N]
 //        [--hardware PORT [--arm-config FILE] [--hardware-limits FILE]]
+//        [--tls-cert FILE --tls-key FILE] [--camera URL]
 //        [--init-admin NAME] [--session-hours 12] [--session-idle-minutes 120] [--secure-cookies]
 //
 // Accounts (docs/api.md, "Accounts"): with no users and a loopback --bind, labd
@@ -24,6 +25,7 @@
 #include "robustlab/server/access.hpp"
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/arm_schedule.hpp"
+#include "robustlab/server/camera.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
@@ -76,6 +78,10 @@ int main(int argc, char** argv) {
   std::string hardwareLimits;
   app.add_option("--hardware-limits", hardwareLimits,
                  "limits of hardware runs per role (JSON: {role: {max_duration, torque_limit, speed_limit, params}})");
+  app.add_option("--tls-cert", opt.tlsCert, "serve HTTPS and WSS with this PEM certificate (chain); needs --tls-key");
+  app.add_option("--tls-key", opt.tlsKey, "the PEM private key of --tls-cert");
+  std::string cameraUrl;
+  app.add_option("--camera", cameraUrl, "an MJPEG stream to relay to signed-in users (e.g. ustreamer's http://127.0.0.1:8080/stream)");
   std::string initAdmin;
   app.add_option("--init-admin", initAdmin,
                  "create this admin if there is none (password: $ROBUSTLAB_ADMIN_PASSWORD, else printed once)");
@@ -150,13 +156,21 @@ int main(int argc, char** argv) {
     guard.install(api);
     server::ArmSchedule schedule(api.services(), guard, policy);
     schedule.install(api);
+    std::unique_ptr<server::CameraRelay> camera;
+    if (!cameraUrl.empty()) {
+      camera = std::make_unique<server::CameraRelay>(cameraUrl);
+      camera->start();
+      api.services().camera = camera.get();
+      std::cout << "labd: relaying the camera " << cameraUrl << " to signed-in users" << std::endl;
+    }
     if (guard.singleUserMode())
       std::cout << "labd: single-user mode (no accounts; listening on loopback only): everything is allowed" << std::endl;
     else
       std::cout << "labd: accounts mode (" << accounts.countUsers() << " user(s)); sign in at /#/signin" << std::endl;
     server::HttpServer http(api, runs, opt);
     http.listen();
-    std::cout << "RobustLab listening on http://" << opt.bind << ":" << http.port() << "/" << std::endl;
+    std::cout << "RobustLab listening on " << (opt.tlsCert.empty() ? "http" : "https") << "://" << opt.bind << ":"
+              << http.port() << "/" << std::endl;
     if (web.empty()) std::cout << "labd: the dashboard is not built; serving a placeholder page" << std::endl;
     http.run();
     std::cout << "labd: stopped" << std::endl;
@@ -166,6 +180,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const hw::HardwareError& e) {
     std::cerr << "labd: hardware: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "labd: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "labd: " << e.what() << "\n";

@@ -49,6 +49,10 @@ if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json)
   add_test(NAME web_unit COMMAND ${ROBUSTLAB_NPM} test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/web)
   if(TARGET labd)
     add_test(NAME web_e2e COMMAND ${ROBUSTLAB_NPM} run e2e WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/web)
+    # Accounts in the real UI: two students and an instructor against labd driving the emulated arm.
+    add_test(NAME web_e2e_accounts COMMAND ${ROBUSTLAB_NPM} run e2e:accounts WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/web)
+    set_tests_properties(web_e2e_accounts PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 ENVIRONMENT
+      "LABD_BIN=$<TARGET_FILE:labd>;LABCTL_BIN=$<TARGET_FILE:labctl>;ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
     set_tests_properties(web_e2e PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 ENVIRONMENT
       "LABD_BIN=$<TARGET_FILE:labd>;E2E_SCREENSHOT=${CMAKE_BINARY_DIR}/dashboard.png;ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
   endif()

@@ -190,7 +190,10 @@ Principal Access::identify(const Request& req, std::string* problem) {
     }
     if (problem) *problem = "your session has ended (signed out, expired or idle too long); sign in again";
   }
-  p.kind = singleUserMode() ? Principal::Kind::local : Principal::Kind::anonymous;
+  // A request relayed by a proxy comes from elsewhere: never the local user.
+  const bool proxied = !req.header("x-forwarded-for").empty() || !req.header("forwarded").empty() ||
+                       !req.header("x-real-ip").empty();
+  p.kind = singleUserMode() && !proxied ? Principal::Kind::local : Principal::Kind::anonymous;
   return p;
 }
 

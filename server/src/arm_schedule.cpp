@@ -7,7 +7,9 @@
 #include "robustlab/lab/output.hpp"
 #include "robustlab/server/access.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <thread>
 #include <cmath>
 #include <fstream>
 #include <iostream>

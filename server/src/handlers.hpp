@@ -58,6 +58,10 @@ Response postUserPassword(ApiServices& svc, RouteContext& ctx);
 Response listClasses(ApiServices& svc, RouteContext& ctx);
 Response postClass(ApiServices& svc, RouteContext& ctx);
 
+// handlers_camera.cpp
+Response getCameraFrame(ApiServices& svc, RouteContext& ctx);
+Response getCameraStatus(ApiServices& svc, RouteContext& ctx);
+
 // handlers_audit.cpp
 Response getAudit(ApiServices& svc, RouteContext& ctx);
 Response getAuditCsv(ApiServices& svc, RouteContext& ctx);

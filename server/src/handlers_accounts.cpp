@@ -6,6 +6,7 @@
 #include "robustlab/db/credentials.hpp"
 #include "robustlab/server/access.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <strings.h>
 

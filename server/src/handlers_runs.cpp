@@ -82,6 +82,8 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     meta.backend = body["backend"].get<std::string>();
   }
   if (meta.backend == "hardware") {
+    // A run on the one arm is watched by the lab: shared unless the driver says otherwise.
+    if (!body.contains("shared")) meta.shared = true;
     ctx.require(Action::start_hardware);
     if (!svc.hw) throw ApiError(409, "no_hardware", "labd was started without --hardware");
     if (meta.mode != "realtime")

@@ -1,16 +1,22 @@
 #include "robustlab/server/http_server.hpp"
 
+#include "tls.hpp"
+
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <deque>
 #include <iostream>
 #include <thread>
+#include <type_traits>
 
 namespace rl::server {
 
@@ -19,6 +25,7 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+namespace ssl = net::ssl;
 
 namespace {
 
@@ -39,12 +46,19 @@ std::string errorBody(const std::string& code, const std::string& detail) {
   return nlohmann::json{{"error", code}, {"detail", detail}}.dump();
 }
 
-// One WebSocket client of a run stream.
-class WsSession : public Subscriber, public std::enable_shared_from_this<WsSession> {
+// The transport under a session: plain TCP, or TLS over TCP (`labd --tls-cert`).
+using PlainStream = beast::tcp_stream;
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
+template <class Stream>
+constexpr bool isTls = std::is_same_v<Stream, TlsStream>;
+
+// One WebSocket client of a run stream, over either transport.
+template <class Stream>
+class WsSession : public Subscriber, public std::enable_shared_from_this<WsSession<Stream>> {
  public:
   // `ticket` lists the client as a watcher of the run while the session lives.
-  WsSession(tcp::socket&& socket, RunManager& runs, long long runId, std::shared_ptr<void> ticket)
-      : ws_(std::move(socket)), runs_(runs), runId_(runId), ticket_(std::move(ticket)) {}
+  WsSession(Stream&& stream, RunManager& runs, long long runId, std::shared_ptr<void> ticket)
+      : ws_(std::move(stream)), runs_(runs), runId_(runId), ticket_(std::move(ticket)) {}
 
   void start(http::request<http::string_body> req) {
     beast::get_lowest_layer(ws_).expires_never();
@@ -55,11 +69,11 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& res) { res.set(http::field::server, kServerName); }));
     ws_.read_message_max(4096);
-    ws_.async_accept(req, beast::bind_front_handler(&WsSession::onAccept, shared_from_this()));
+    ws_.async_accept(req, beast::bind_front_handler(&WsSession::onAccept, this->shared_from_this()));
   }
 
   void send(std::shared_ptr<const std::string> frame) override {
-    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)]() mutable {
+    net::post(ws_.get_executor(), [self = this->shared_from_this(), frame = std::move(frame)]() mutable {
       if (self->gone_) {
         self->pending.fetch_sub(1);
         return;
@@ -70,7 +84,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   }
 
   void finish() override {
-    net::post(ws_.get_executor(), [self = shared_from_this()] {
+    net::post(ws_.get_executor(), [self = this->shared_from_this()] {
       self->finishing_ = true;
       if (!self->writing_ && self->queue_.empty()) self->doClose();
     });
@@ -84,10 +98,10 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
       gone_ = true;
       return;
     }
-    if (!runs_.subscribe(runId_, shared_from_this())) {
+    if (!runs_.subscribe(runId_, this->shared_from_this())) {
       gone_ = true;
       ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "no such run"),
-                      [self = shared_from_this()](beast::error_code) {});
+                      [self = this->shared_from_this()](beast::error_code) {});
       return;
     }
     doRead();
@@ -95,7 +109,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
 
   // Client messages are not part of the protocol; read them to see pings and the close.
   void doRead() {
-    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    ws_.async_read(buffer_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec) {
         self->gone_ = true;
         return;
@@ -108,7 +122,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   void doWrite() {
     writing_ = true;
     ws_.text(true);
-    ws_.async_write(net::buffer(*queue_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    ws_.async_write(net::buffer(*queue_.front()), [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
       self->queue_.pop_front();
       self->pending.fetch_sub(1);
       if (ec) {
@@ -130,10 +144,10 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   void doClose() {
     if (closing_) return;
     closing_ = true;
-    ws_.async_close(websocket::close_code::normal, [self = shared_from_this()](beast::error_code) { self->gone_ = true; });
+    ws_.async_close(websocket::close_code::normal, [self = this->shared_from_this()](beast::error_code) { self->gone_ = true; });
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   RunManager& runs_;
   long long runId_;
   std::shared_ptr<void> ticket_;
@@ -143,14 +157,26 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   std::atomic<bool> gone_{false};
 };
 
-// One HTTP connection: read a request, answer, repeat while keep-alive.
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+// One HTTP connection: read a request, answer, repeat while keep-alive. Over
+// TLS the handshake comes first and the close is a TLS shutdown.
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
-  HttpSession(tcp::socket&& socket, Api& api, RunManager& runs, const ServerOptions& opt)
-      : stream_(std::move(socket)), api_(api), runs_(runs), opt_(opt) {}
+  HttpSession(Stream&& stream, Api& api, RunManager& runs, const ServerOptions& opt)
+      : stream_(std::move(stream)), api_(api), runs_(runs), opt_(opt) {}
 
   void start() {
-    net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::doRead, shared_from_this()));
+    net::dispatch(stream_.get_executor(), [self = this->shared_from_this()] {
+      if constexpr (isTls<Stream>) {
+        beast::get_lowest_layer(self->stream_).expires_after(std::chrono::seconds(10));
+        self->stream_.async_handshake(ssl::stream_base::server, [self](beast::error_code ec) {
+          if (ec) return self->closeSocket();  // not TLS, or a failed handshake: nothing to answer
+          self->doRead();
+        });
+      } else {
+        self->doRead();
+      }
+    });
   }
 
  private:
@@ -158,8 +184,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(opt_.headerLimit));
     parser_->body_limit(opt_.bodyLimit);
-    stream_.expires_after(opt_.idleTimeout);
-    http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
+    beast::get_lowest_layer(stream_).expires_after(opt_.idleTimeout);
+    http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, this->shared_from_this()));
   }
 
   void onRead(beast::error_code ec, std::size_t) {
@@ -187,7 +213,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       for (const auto& f : msg) h.set(f.name_string(), f.value());
       h.keep_alive(msg.keep_alive());
       auto sp = std::make_shared<http::response<http::empty_body>>(std::move(h));
-      http::async_write(stream_, *sp, [self = shared_from_this(), sp](beast::error_code e, std::size_t) {
+      http::async_write(stream_, *sp, [self = this->shared_from_this(), sp](beast::error_code e, std::size_t) {
         if (e || !sp->keep_alive()) return self->doClose();
         self->doRead();
       });
@@ -207,8 +233,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       r.headers[name] = std::string(field.value());
     }
     beast::error_code peerEc;
-    const auto peer = stream_.socket().remote_endpoint(peerEc);
+    const auto peer = beast::get_lowest_layer(stream_).socket().remote_endpoint(peerEc);
     if (!peerEc) r.remote = peer.address().to_string();
+    r.tls = isTls<Stream>;
     return r;
   }
 
@@ -219,9 +246,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     // The same cookie or token and the same guard as GET /ws/runs/{id}.
     auto grant = api_.authorizeStream(apiRequest(req));
     if (grant.refused) return write(toBeast(std::move(*grant.refused), req.version(), false));
-    stream_.expires_never();
-    std::make_shared<WsSession>(stream_.release_socket(), runs_, grant.runId, std::move(grant.ticket))
-        ->start(std::move(req));
+    beast::get_lowest_layer(stream_).expires_never();
+    if constexpr (isTls<Stream>)
+      std::make_shared<WsSession<Stream>>(std::move(stream_), runs_, grant.runId, std::move(grant.ticket))
+          ->start(std::move(req));
+    else
+      std::make_shared<WsSession<Stream>>(PlainStream(stream_.release_socket()), runs_, grant.runId,
+                                          std::move(grant.ticket))
+          ->start(std::move(req));
   }
 
   bool originAllowed(const std::string& origin, const std::string& host) const {
@@ -240,20 +272,30 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void write(http::response<http::string_body> msg) {
     auto sp = std::make_shared<http::response<http::string_body>>(std::move(msg));
-    stream_.expires_after(opt_.idleTimeout);
-    http::async_write(stream_, *sp, [self = shared_from_this(), sp](beast::error_code ec, std::size_t) {
+    beast::get_lowest_layer(stream_).expires_after(opt_.idleTimeout);
+    http::async_write(stream_, *sp, [self = this->shared_from_this(), sp](beast::error_code ec, std::size_t) {
       if (ec || !sp->keep_alive()) return self->doClose();
       self->doRead();
     });
   }
 
   void doClose() {
-    beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-    stream_.socket().close(ec);
+    if constexpr (isTls<Stream>) {
+      beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(5));
+      stream_.async_shutdown([self = this->shared_from_this()](beast::error_code) { self->closeSocket(); });
+    } else {
+      closeSocket();
+    }
   }
 
-  beast::tcp_stream stream_;
+  void closeSocket() {
+    beast::error_code ec;
+    auto& sock = beast::get_lowest_layer(stream_).socket();
+    sock.shutdown(tcp::socket::shutdown_send, ec);
+    sock.close(ec);
+  }
+
+  Stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   Api& api_;
@@ -266,14 +308,22 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 struct HttpServer::Impl {
   Impl(Api& a, RunManager& r, ServerOptions o)
       : api(a), runs(r), opt(std::move(o)), ioc(std::max(1, opt.threads)), acceptor(net::make_strand(ioc)),
-        signals(ioc, SIGINT, SIGTERM) {}
+        signals(ioc, SIGINT, SIGTERM) {
+    if (!opt.tlsCert.empty() || !opt.tlsKey.empty()) {
+      if (opt.tlsCert.empty() || opt.tlsKey.empty())
+        throw std::invalid_argument("TLS needs both --tls-cert and --tls-key");
+      tls = makeTlsContext(opt.tlsCert, opt.tlsKey);
+    }
+  }
 
   void accept() {
     acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
       if (ec) {
         if (ec == net::error::operation_aborted || !acceptor.is_open()) return;
+      } else if (tls) {
+        std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(socket), *tls), api, runs, opt)->start();
       } else {
-        std::make_shared<HttpSession>(std::move(socket), api, runs, opt)->start();
+        std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(socket)), api, runs, opt)->start();
       }
       accept();
     });
@@ -299,6 +349,7 @@ struct HttpServer::Impl {
   net::io_context ioc;
   tcp::acceptor acceptor;
   net::signal_set signals;
+  std::shared_ptr<ssl::context> tls;  // set with --tls-cert/--tls-key: every connection is TLS
   std::thread shutdownThread;
   std::mutex shutdownMutex;
 };

@@ -51,6 +51,10 @@ const std::array kRoutes = {
     Route{"GET", "/api/hardware", A::read_hardware, R::none, getHardware, "the arm: owner, torque, bus health, events"},
     Route{"POST", "/api/hardware/estop", A::estop, R::none, postHardwareEstop,
           "emergency stop: torque off on every servo, the owning run stopped"},
+    Route{"GET", "/api/hardware/camera", A::watch_camera, R::none, getCameraStatus,
+          "the camera relay (labd --camera): connected, frames, error"},
+    Route{"GET", "/api/hardware/camera.jpg", A::watch_camera, R::none, getCameraFrame,
+          "the camera's latest frame (JPEG; ?after=N: 204 while frame N is the latest)"},
     // The arm's calendar (hardware sessions)
     Route{"GET", "/api/slots", A::read_bookings, R::none, listSlots, "the arm's slots (?from=&to=, ISO 8601) and the queue"},
     Route{"POST", "/api/slots", A::manage_slots, R::none, postSlots, "publish slots: {from, to, length_minutes, class?}"},

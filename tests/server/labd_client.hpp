@@ -56,9 +56,9 @@ class Labd {
     char line[512];
     while (std::fgets(line, sizeof line, out_)) {
       const std::string s(line);
-      const auto p = s.find("http://127.0.0.1:");
+      const auto p = s.find("://127.0.0.1:");  // http or https
       if (p != std::string::npos) {
-        port_ = static_cast<unsigned short>(std::stoi(s.substr(p + 17)));
+        port_ = static_cast<unsigned short>(std::stoi(s.substr(p + 13)));
         break;
       }
     }

@@ -55,6 +55,10 @@ TEST(SingleUser, NoAccountsOnLoopbackAllowsEverythingAndSaysSo) {
   EXPECT_EQ(me.j()["permissions"]["delete_run"]["allowed"], true);
   EXPECT_EQ(send(labd.port(), "POST", "/api/runs", {}, kFastRun.dump()).status, 201);
   EXPECT_EQ(send(labd.port(), "POST", "/api/login", {}, json{{"user", "x"}, {"password", "y-password"}}.dump()).status, 401);
+  // Relayed by a proxy: not the local user, so nothing but the public routes.
+  auto proxied = send(labd.port(), "POST", "/api/runs", {}, kFastRun.dump(), {{"x-forwarded-for", "203.0.113.9"}});
+  EXPECT_EQ(proxied.status, 401) << proxied.body;
+  EXPECT_EQ(send(labd.port(), "GET", "/api/health", {}, "", {{"x-forwarded-for", "203.0.113.9"}}).status, 200);
 }
 
 TEST(SafeDefaults, BeyondLoopbackLabdRefusesToStartWithoutAnAdmin) {

@@ -232,7 +232,7 @@ TEST_F(Walk, EveryRouteTimesEveryRoleAndRelation) {
           cases.push_back({fill(pattern, std::to_string(newSlot(true))), "alice's slot", relTo(w, alice, false)});
           break;
         case Resource::none: {
-          std::string target = fill(pattern, "");
+          std::string target = fill(pattern, "cool_arm");
           if (pattern == "/api/slots/{id}/booking") target = fill(pattern, std::to_string(newSlot(false)));
           if (pattern == "/api/compare" || pattern == "/api/compare/report.html")
             target += "?ids=" + std::to_string(runTargets[0].id);  // alice's: refused for others by the handler
@@ -324,7 +324,15 @@ TEST_F(Walk, ListingsShowOnlyWhatTheAskerMayRead) {
   EXPECT_EQ(send(port(), "GET", "/api/runs/" + std::to_string(b), creds_[alice]).status, 403);
 }
 
-TEST_F(Walk, DrivingTheArmNeedsTheSlotUnderWay) {
+TEST(Slots, DrivingTheArmNeedsTheSlotUnderWay) {
+  // Its own labd: a calendar with nothing else on it.
+  const auto db = tempDb("slots");
+  makeUsers(db, {{"root", Role::admin, ""}, {"teach", Role::instructor, "c1"}, {"alice", Role::student, "c1"},
+                 {"bob", Role::student, "c1"}, {"olga", Role::observer, "c1"}});
+  Labd labd(db);
+  auto port = [&] { return labd.port(); };
+  Creds creds_[7];
+  for (Who w : {admin, teach, alice, bob, olga}) creds_[w].cookie = signIn(labd.port(), kNames[w], "password-123");
   // A slot under way now, held by alice: she may start a hardware run (this labd
   // has no arm: 409 no_hardware comes after the permission), bob may not.
   const double now = rl::db::unixNow();

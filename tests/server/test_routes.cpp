@@ -74,6 +74,27 @@ TEST(Routes, DocsListTheTable) {
       << "docs/api.md's route table differs from the code; regenerate it with build/bin/labd --print-routes";
 }
 
+TEST(Routes, DocsListThePermissionTable) {
+  std::ifstream in(fs::path(ROBUSTLAB_SOURCE_DIR) / "docs" / "api.md");
+  ASSERT_TRUE(in) << "docs/api.md";
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  const std::string begin = "<!-- permissions:begin (generated: labd --print-permissions) -->\n";
+  const std::string end = "<!-- permissions:end -->";
+  const auto a = doc.find(begin), b = doc.find(end);
+  ASSERT_NE(a, std::string::npos) << "docs/api.md has no permission block";
+  ASSERT_NE(b, std::string::npos);
+  EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), permissionsMarkdown())
+      << "docs/api.md's permission table differs from the code; regenerate it with build/bin/labd --print-permissions";
+}
+
+TEST(Routes, EveryActionHasARowAndEveryRouteAKnownAction) {
+  std::set<std::string> names;
+  for (Action a : allActions()) EXPECT_TRUE(names.insert(std::string(actionName(a))).second) << actionName(a);
+  for (const auto& r : routes()) EXPECT_TRUE(names.count(std::string(actionName(r.action)))) << r.pattern;
+}
+
 class RouterTest : public ::testing::Test {
  protected:
   TempDir dir;

@@ -8,6 +8,7 @@ import { session } from './app/session';
 import { makeViews } from './app/views';
 import { needsSignIn, whoText } from './lib/session';
 import { h } from './ui/dom';
+import { CameraPanel } from './ui/camera';
 import { HardwareBar } from './ui/hardware';
 
 function initTheme(): () => void {
@@ -48,7 +49,10 @@ async function main(): Promise<void> {
     signOut.hidden = !me?.user;
     notice.hidden = me?.mode !== 'single-user';
     notice.textContent = me?.notice ?? '';
-    for (const t of tabs) if (t.dataset.tab === 'bookings') t.hidden = me?.mode !== 'accounts' || !me?.user;
+    for (const t of tabs) {
+      if (t.dataset.tab === 'bookings') t.hidden = me?.mode !== 'accounts' || !me?.user;
+      if (t.dataset.tab === 'audit') t.hidden = me?.mode !== 'accounts' || !session.can('read_audit');
+    }
   };
   session.onChange(renderWho);
   const header = h('header', { class: 'topbar' }, h('span', { class: 'brand' }, h('span', { class: 'logo', 'aria-hidden': 'true' }, '∿'), 'RobustLab'), h('nav', { 'aria-label': 'Views' }, tabs), h('span', { class: 'spacer' }), who, signOut, health, themeBtn);
@@ -83,6 +87,11 @@ async function main(): Promise<void> {
   setInterval(pollHealth, 5000);
 
   if (!needsSignIn(session.me)) for (const v of views.table) await v.init?.();
+  // The camera beside the plots (labd --camera), for those who may watch it.
+  const camera = new CameraPanel(() => !views.live.el.hidden);
+  const runSection = views.live.el.querySelector('.run');
+  runSection?.insertBefore(camera.el, runSection.querySelector('.bottom'));
+  if (session.can('watch_camera')) void camera.start();
   hardware.start();
 
   const route = () => {

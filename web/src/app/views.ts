@@ -1,5 +1,6 @@
 // The view table: one row per page of the dashboard (see app/router.ts). New pages — sign-in
 // and booking (accounts), exercises, studies — add a module and a row here.
+import { AuditView } from '../ui/audit';
 import { BookingsView } from '../ui/bookings';
 import { CompareView } from '../ui/compare';
 import { HistoryView } from '../ui/history';
@@ -13,6 +14,7 @@ export interface Views {
   compare: CompareView;
   signin: SignInView;
   bookings: BookingsView;
+  audit: AuditView;
   table: ViewModule[];
 }
 
@@ -22,6 +24,7 @@ export function makeViews(): Views {
   const compare = new CompareView();
   const signin = new SignInView();
   const bookings = new BookingsView();
+  const audit = new AuditView();
   history.onOpen = (id) => navigate(`#/run/${id}`);
   history.onCompare = (ids) => navigate(`#/compare?ids=${ids.join(',')}`);
   const table: ViewModule[] = [
@@ -52,7 +55,8 @@ export function makeViews(): Views {
       onTheme: () => compare.onTheme(),
     },
     { id: 'bookings', label: 'Bookings', el: bookings.el, show: () => bookings.load() },
+    { id: 'audit', label: 'Audit', el: audit.el, show: () => audit.load() },
     { id: 'signin', el: signin.el, show: (m) => signin.show(m.query.get('next')) },
   ];
-  return { live, history, compare, signin, bookings, table };
+  return { live, history, compare, signin, bookings, audit, table };
 }

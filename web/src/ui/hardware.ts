@@ -61,6 +61,7 @@ export class HardwareBar {
       );
       const ses = s.session ?? null;
       this.driver.textContent = sessionText(ses);
+      if (ses?.run) this.driver.append(' ', h('a', { href: `#/run/${ses.run}`, id: 'hw-watch', class: 'hw-watch' }, 'watch'));
       this.driver.dataset.driver = ses?.driver?.name ?? '';
       this.watchers.textContent = watchersText(ses);
       const refused = ses && !ses.you.estop.allowed ? sentence(ses.you.estop.reason ?? '') : '';

@@ -25,6 +25,7 @@ namespace rl::server {
 
 class Access;
 class ArmSchedule;
+class CameraRelay;
 
 // What the handlers work with.
 struct ApiServices {
@@ -35,6 +36,7 @@ struct ApiServices {
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
   Access* access = nullptr;  // accounts, sessions, the calendar (access.hpp); null: no accounts
   ArmSchedule* schedule = nullptr;  // hardware sessions (arm_schedule.hpp); null: no rules beyond the table
+  CameraRelay* camera = nullptr;    // `labd --camera URL` (camera.hpp); null: no camera
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a

@@ -24,6 +24,8 @@ struct ServerOptions {
   std::size_t bodyLimit = 64 * 1024;
   std::chrono::seconds idleTimeout{30};
   int threads = 2;
+  // PEM files: with both, every connection is HTTPS / WSS (Beast's ssl_stream, OpenSSL).
+  std::string tlsCert, tlsKey;
 };
 
 class HttpServer {
