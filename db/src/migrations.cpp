@@ -124,6 +124,8 @@ CREATE TABLE run_notes (
   run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
   notes TEXT NOT NULL,
   updated_at TEXT NOT NULL
+);
+)sql"},
     // Accounts (db/src/accounts.cpp, db/src/sessions.cpp): users, classes, sign-in
     // sessions and API tokens; secrets are stored as digests only.
     Migration{"0005-accounts", R"sql(

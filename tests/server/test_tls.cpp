@@ -36,12 +36,15 @@ struct Cert {
 
 struct Tls {
   net::io_context ioc;
-  ssl::context ctx{ssl::context::tls_client};
+  ssl::context ctx;
   beast::ssl_stream<beast::tcp_stream> stream;
-  Tls(unsigned short port, const std::filesystem::path& ca) : stream(ioc, ctx) {
-    ctx.load_verify_file(ca.string());
-    ctx.set_verify_mode(ssl::verify_peer);
-    stream = beast::ssl_stream<beast::tcp_stream>(ioc, ctx);
+  static ssl::context trusting(const std::filesystem::path& ca) {
+    ssl::context c{ssl::context::tls_client};
+    c.load_verify_file(ca.string());
+    c.set_verify_mode(ssl::verify_peer);
+    return c;
+  }
+  Tls(unsigned short port, const std::filesystem::path& ca) : ctx(trusting(ca)), stream(ioc, ctx) {
     stream.set_verify_callback(ssl::host_name_verification("127.0.0.1"));
     beast::get_lowest_layer(stream).expires_after(std::chrono::seconds(20));
     beast::get_lowest_layer(stream).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));

@@ -149,7 +149,7 @@ try {
     };
     const from = new Date(Date.now() - 2 * 60e3);
     await teach.fill('#pub-from', local(from));
-    await teach.fill('#pub-to', local(new Date(from.getTime() + 60 * 60e3)));
+    await teach.fill('#pub-to', local(new Date(from.getTime() + 30 * 60e3)));  // one slot: the queue waits
     await teach.fill('#pub-length', '30');
     await teach.click('#pub-submit');
     await teach.waitForSelector('tr.slot.now');
