@@ -2,6 +2,7 @@
 
 #include "robustlab/lab/metrics.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <iomanip>
@@ -17,11 +18,14 @@ std::string formatNumber(double v) {
   return std::string(buf, res.ptr);
 }
 
-void writeCsv(const Recorder& rec, std::ostream& out, std::size_t first, std::size_t last) {
+void writeCsvHeader(const Recorder& rec, std::ostream& out) {
   const auto& ch = rec.channels();
   for (std::size_t i = 0; i < ch.size(); ++i) out << (i ? "," : "") << ch[i].name;
   out << '\n';
-  const std::size_t end = last ? std::min(last, rec.published()) : rec.published();
+}
+
+void writeCsvRows(const Recorder& rec, std::ostream& out, std::size_t first, std::size_t last) {
+  const std::size_t end = std::min(last, rec.published());
   std::string line;
   char buf[32];
   for (std::size_t r = first; r < end; ++r) {
@@ -39,6 +43,11 @@ void writeCsv(const Recorder& rec, std::ostream& out, std::size_t first, std::si
     line += '\n';
     out << line;
   }
+}
+
+void writeCsv(const Recorder& rec, std::ostream& out, std::size_t first, std::size_t last) {
+  writeCsvHeader(rec, out);
+  writeCsvRows(rec, out, first, last ? std::min(last, rec.published()) : rec.published());
 }
 
 nlohmann::json paramSpecJson(const ctrl::ParamSpec& s) {

@@ -189,6 +189,11 @@ bool Run::step() noexcept {
   // Record the sample of time t (torque filled after the plant applied it).
   std::span<double> row = recorder_.beginRow();
   const bool haveRow = !row.empty();
+  if (!haveRow) {
+    // Only when memory for the next chunk of samples could not be had.
+    finish(RunStatus::failed, "no memory left to record the samples");
+    return false;
+  }
   std::size_t c = 0;
   if (haveRow) {
     row[c++] = t;
@@ -250,8 +255,8 @@ bool Run::step() noexcept {
 }
 
 const RunEnd& Run::runToEnd() noexcept {
-  while (step()) {
-  }
+  while (step())
+    if ((k_ & 255) == 0) recorder_.reserveAhead();
   return end_;
 }
 

@@ -18,6 +18,9 @@ std::string formatNumber(double v);
 // Header row `t,q1,qd1,e1,tau1,...,<signals>,q_true1,...`, then one row per
 // sample, rows [first, last) (last = published() when 0).
 void writeCsv(const Recorder& rec, std::ostream& out, std::size_t first = 0, std::size_t last = 0);
+// The parts of writeCsv: the header line, and rows [first, last) (for CSV written in pieces).
+void writeCsvHeader(const Recorder& rec, std::ostream& out);
+void writeCsvRows(const Recorder& rec, std::ostream& out, std::size_t first, std::size_t last);
 
 // JSON forms of the declare-once parameter specs and of a controller's
 // description (the schema the UI builds its panel from).

@@ -1,13 +1,21 @@
-// Sample storage for a run: one row per control step, a fixed set of channels,
-// preallocated for the whole run so recording never allocates.
+// Sample storage for a run: one row per control step, a fixed set of channels.
+//
+// Memory grows in chunks of whole rows as the run advances (nothing is
+// allocated or zero-filled for the part of the duration not reached yet), so
+// a long run costs only what it has recorded. The chunk table is sized once
+// for the capacity; reserveAhead() allocates the next chunk ahead of the
+// producer, outside the control step, so that recording itself does not
+// allocate (beginRow() allocates only if nobody reserved ahead).
 //
 // Single producer (the run loop), many readers (server sessions, the database
 // writer): rows below published() are complete and never change, so readers
-// need no lock; published() is an acquire load of the producer's release.
+// need no lock; published() is an acquire load of the producer's release, and
+// a chunk is in place before any of its rows is published.
 #pragma once
 
 #include <atomic>
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -24,32 +32,47 @@ struct Channel {
 
 class Recorder {
  public:
-  Recorder(std::vector<Channel> channels, std::size_t capacityRows);
+  // `chunkRows` 0: a power of two near 512 KiB of samples per chunk.
+  Recorder(std::vector<Channel> channels, std::size_t capacityRows, std::size_t chunkRows = 0);
 
   const std::vector<Channel>& channels() const { return channels_; }
   std::size_t channelCount() const { return channels_.size(); }
   std::size_t capacity() const { return capacity_; }
   int channelIndex(const std::string& name) const;  // −1 if absent
 
-  // Producer side. Returns a row to fill, or an empty span when full.
+  // Producer side. Returns a row to fill, or an empty span when full (or when
+  // memory for a new chunk could not be had).
   std::span<double> beginRow() noexcept;
   void commitRow() noexcept;
+  // Allocates the chunk after the one being written once the producer is
+  // within a quarter chunk of its end. Call outside the real-time step.
+  void reserveAhead() noexcept;
 
   // Reader side.
   std::size_t published() const noexcept { return published_.load(std::memory_order_acquire); }
   std::span<const double> row(std::size_t i) const noexcept {
-    return {data_.data() + i * channels_.size(), channels_.size()};
+    return {chunks_[i >> shift_].get() + (i & mask_) * channels_.size(), channels_.size()};
   }
   double at(std::size_t rowIndex, std::size_t channel) const noexcept {
-    return data_[rowIndex * channels_.size() + channel];
+    return chunks_[rowIndex >> shift_][(rowIndex & mask_) * channels_.size() + channel];
   }
   // Copies one channel over rows [0, published()).
   std::vector<double> column(std::size_t channel) const;
 
+  std::size_t chunkRows() const { return std::size_t{1} << shift_; }
+  // Bytes of samples allocated so far, and for the whole capacity.
+  std::size_t allocatedBytes() const noexcept { return allocated_.load(std::memory_order_relaxed); }
+  std::size_t capacityBytes() const { return capacity_ * channels_.size() * sizeof(double); }
+
  private:
+  bool ensureChunk(std::size_t index) noexcept;
+
   std::vector<Channel> channels_;
   std::size_t capacity_;
-  std::vector<double> data_;
+  unsigned shift_;
+  std::size_t mask_;
+  std::vector<std::unique_ptr<double[]>> chunks_;  // sized once; filled as the run advances
+  std::atomic<std::size_t> allocated_{0};
   std::size_t writing_ = 0;
   std::atomic<std::size_t> published_{0};
 };

@@ -90,6 +90,9 @@ class Run {
   bool step() noexcept;
   // Steps until the end (fast mode).
   const RunEnd& runToEnd() noexcept;
+  // Allocates the recorder's next chunk when the loop nears the end of the
+  // current one; for the thread that paces step(), between steps.
+  void reserveAhead() noexcept { recorder_.reserveAhead(); }
 
   // Thread-safe controls.
   void requestStop() noexcept { stopRequested_.store(true, std::memory_order_release); }
