@@ -7,8 +7,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
-  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev nodejs)
+  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libzstd-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev nodejs python3)
 if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium); fi
 
 missing=()

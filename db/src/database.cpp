@@ -1,9 +1,12 @@
 #include "robustlab/db/database.hpp"
 
 #include "robustlab/db/migrations.hpp"
+#include "robustlab/db/series.hpp"
 #include "robustlab/db/sqlite.hpp"
 
 #include <sqlite3.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 
 #include <bit>
 #include <chrono>
@@ -31,6 +34,9 @@ sqlite3* openConnection(const std::filesystem::path& path) {
   exec(db, "PRAGMA foreign_keys = ON");
   return db;
 }
+
+// JSON as stored: invalid UTF-8 is replaced rather than thrown (a throw would lose the run).
+std::string jsonText(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
@@ -89,8 +95,16 @@ Database::Database(const std::filesystem::path& path) : path_(path) {
     exec(writer_, "PRAGMA synchronous = NORMAL");
     // Checkpoints are run by checkpoint() after a store, off the store's path.
     exec(writer_, "PRAGMA wal_autocheckpoint = 0");
+    // The WAL is emptied at start-up (it may have grown without bound before).
+    exec(writer_, "PRAGMA journal_size_limit = 67108864");
     migrate();
+    sqlite3_wal_checkpoint_v2(writer_, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
     reader_ = openConnection(path);
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0) {
+      device_ = static_cast<unsigned long long>(st.st_dev);
+      inode_ = static_cast<unsigned long long>(st.st_ino);
+    }
   } catch (...) {
     sqlite3_close(writer_);
     throw;
@@ -122,20 +136,49 @@ long long Database::createRun(const RunRecord& r) {
          "conditions, backend) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.scenario).bind(2, r.controller).bind(3, std::string("running")).bind(4, r.mode).bind(5, r.speed);
   s.bind(6, static_cast<long long>(r.seed)).bind(7, r.duration).bind(8, r.Ts).bind(9, r.createdAt);
-  s.bind(10, r.channels.dump()).bind(11, r.joints.dump()).bind(12, r.conditions.dump());
+  s.bind(10, jsonText(r.channels)).bind(11, jsonText(r.joints)).bind(12, jsonText(r.conditions));
   s.bind(13, r.backend);
   s.run();
   const long long id = sqlite3_last_insert_rowid(writer_);
   Stmt p(writer_, "INSERT INTO params (run_id, name, value) VALUES (?,?,?)");
   for (const auto& [name, value] : r.params.items()) {
-    p.bind(1, id).bind(2, name).bind(3, value.dump());
+    p.bind(1, id).bind(2, name).bind(3, jsonText(value));
     p.run();
   }
   tx.commit();
   return id;
 }
 
-void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_t rows) {
+namespace {
+
+void writeEvents(sqlite3* db, const RunRecord& r) {
+  Stmt s(db, "INSERT OR REPLACE INTO events (run_id, seq, t, name, old, new) VALUES (?,?,?,?,?,?)");
+  long long seq = 0;
+  for (const auto& e : r.events) {
+    s.bind(1, r.id).bind(2, seq++).bind(3, e.at("t").get<double>()).bind(4, e.at("name").get<std::string>());
+    s.bind(5, jsonText(e.at("old"))).bind(6, jsonText(e.at("new")));
+    s.run();
+  }
+}
+
+}  // namespace
+
+void Database::flushRun(const RunRecord& r, const lab::Recorder& rec, std::size_t from, std::size_t to) {
+  to = std::min(to, rec.published());
+  std::lock_guard lock(writeMutex_);
+  Transaction tx(writer_);
+  {
+    Stmt s(writer_, "UPDATE runs SET t_end=?, steps=?, rows=? WHERE id=? AND status='running'");
+    s.bind(1, r.tEnd).bind(2, r.steps).bind(3, static_cast<long long>(to)).bind(4, r.id);
+    s.run();
+  }
+  if (sqlite3_changes(writer_) != 1) throw DbError("run " + std::to_string(r.id) + " is not in the database");
+  writeEvents(writer_, r);
+  writeSeries(writer_, r.id, rec, from, to);
+  tx.commit();
+}
+
+void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_t rows, std::size_t from) {
   rows = std::min(rows, rec.published());
   std::lock_guard lock(writeMutex_);
   Transaction tx(writer_);
@@ -143,21 +186,14 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
     Stmt s(writer_,
            "UPDATE runs SET status=?, ended_at=?, t_end=?, steps=?, cause=?, rows=?, conditions=? WHERE id=?");
     s.bind(1, r.status).bind(2, r.endedAt).bind(3, r.tEnd).bind(4, r.steps).bind(5, r.cause);
-    s.bind(6, static_cast<long long>(rows)).bind(7, r.conditions.dump()).bind(8, r.id);
+    s.bind(6, static_cast<long long>(rows)).bind(7, jsonText(r.conditions)).bind(8, r.id);
     s.run();
   }
   if (sqlite3_changes(writer_) != 1) throw DbError("run " + std::to_string(r.id) + " is not in the database");
-  {
-    Stmt s(writer_, "INSERT INTO events (run_id, seq, t, name, old, new) VALUES (?,?,?,?,?,?)");
-    long long seq = 0;
-    for (const auto& e : r.events) {
-      s.bind(1, r.id).bind(2, seq++).bind(3, e.at("t").get<double>()).bind(4, e.at("name").get<std::string>());
-      s.bind(5, e.at("old").dump()).bind(6, e.at("new").dump());
-      s.run();
-    }
-  }
+  writeEvents(writer_, r);
   if (r.metrics.is_array()) {
-    Stmt s(writer_, "INSERT INTO metrics (run_id, joint, joint_name, metric, value, reason) VALUES (?,?,?,?,?,?)");
+    Stmt s(writer_,
+           "INSERT OR REPLACE INTO metrics (run_id, joint, joint_name, metric, value, reason) VALUES (?,?,?,?,?,?)");
     long long joint = 0;
     for (const auto& j : r.metrics) {
       const json& values = j.at("metrics");
@@ -172,20 +208,13 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
       ++joint;
     }
   }
+  // The chunks from the one holding `from` (earlier ones were flushed and are final).
+  writeSeries(writer_, r.id, rec, std::min(from, rows), rows);
   {
-    // Per channel, chunks of kChunkRows samples as raw float64.
-    Stmt s(writer_, "INSERT INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,?,?,?,?)");
-    std::vector<double> buf(kChunkRows);
-    for (std::size_t c = 0; c < rec.channelCount(); ++c) {
-      long long chunk = 0;
-      for (std::size_t first = 0; first < rows; first += kChunkRows, ++chunk) {
-        const std::size_t n = std::min(kChunkRows, rows - first);
-        for (std::size_t i = 0; i < n; ++i) buf[i] = rec.at(first + i, c);
-        s.bind(1, r.id).bind(2, static_cast<long long>(c)).bind(3, chunk).bind(4, static_cast<long long>(first));
-        s.bind(5, static_cast<long long>(n)).bindBlob(6, buf.data(), n * sizeof(double));
-        s.run();
-      }
-    }
+    // Chunks past the end (none, unless a flush wrote rows the store does not keep).
+    Stmt s(writer_, "DELETE FROM series WHERE run_id=? AND first_row >= ?");
+    s.bind(1, r.id).bind(2, static_cast<long long>(rows));
+    s.run();
   }
   tx.commit();
 }
@@ -193,7 +222,8 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
 int Database::markInterrupted() {
   std::lock_guard lock(writeMutex_);
   Stmt s(writer_,
-         "UPDATE runs SET status='aborted', ended_at=?, cause='labd stopped before the run ended' "
+         "UPDATE runs SET status='interrupted', ended_at=?, "
+         "cause='labd stopped before the run ended (killed, crashed or lost power); the samples flushed until then are kept' "
          "WHERE status='running'");
   s.bind(1, isoNow());
   s.run();
@@ -261,39 +291,37 @@ std::vector<RunRecord> Database::listRuns(const RunFilter& f, long long* total) 
   return out;
 }
 
+namespace {
+
+std::vector<lab::Channel> channelsOf(const RunRecord& run) {
+  std::vector<lab::Channel> channels;
+  for (const auto& c : run.channels)
+    if (c.is_object())
+      channels.push_back({c.value("name", ""), c.value("unit", ""), c.value("group", ""),
+                          c.value("joint", -1), c.value("description", "")});
+  return channels;
+}
+
+}  // namespace
+
 std::unique_ptr<lab::Recorder> Database::loadSeries(long long id) {
   const auto run = getRun(id, false);
   if (!run) return nullptr;
-  std::vector<lab::Channel> channels;
-  for (const auto& c : run->channels)
-    channels.push_back({c.value("name", ""), c.value("unit", ""), c.value("group", ""), c.value("joint", -1),
-                        c.value("description", "")});
-  const auto rows = static_cast<std::size_t>(run->rows);
-  // Gather the columns, then publish the rows in order.
-  std::vector<double> data(rows * channels.size(), 0.0);
-  {
-    std::lock_guard lock(readMutex_);
-    Stmt s(reader_, "SELECT channel, first_row, count, data FROM series WHERE run_id=?");
-    s.bind(1, id);
-    const std::size_t nc = channels.size();
-    while (s.step()) {
-      const auto c = static_cast<std::size_t>(s.i64(0));
-      const auto first = static_cast<std::size_t>(s.i64(1));
-      std::size_t bytes = 0;
-      const auto* p = static_cast<const unsigned char*>(s.blob(3, &bytes));
-      const std::size_t n = std::min<std::size_t>(bytes / sizeof(double), static_cast<std::size_t>(s.i64(2)));
-      if (c >= nc || first + n > rows) throw DbError("run " + std::to_string(id) + ": series chunk out of bounds");
-      for (std::size_t i = 0; i < n; ++i) std::memcpy(&data[(first + i) * nc + c], p + i * sizeof(double), sizeof(double));
-    }
-  }
-  auto rec = std::make_unique<lab::Recorder>(std::move(channels), rows);
-  const std::size_t nc = rec->channelCount();
-  for (std::size_t r = 0; r < rows; ++r) {
-    auto row = rec->beginRow();
-    std::memcpy(row.data(), &data[r * nc], nc * sizeof(double));
-    rec->commitRow();
-  }
-  return rec;
+  return loadRows(id, 0, static_cast<std::size_t>(std::max(0LL, run->rows)));
+}
+
+std::unique_ptr<lab::Recorder> Database::loadRows(long long id, std::size_t first, std::size_t count,
+                                                  std::vector<std::size_t> channels) {
+  const auto run = getRun(id, false);
+  if (!run) return nullptr;
+  const auto layout = channelsOf(*run);
+  const auto rows = static_cast<std::size_t>(std::max(0LL, run->rows));
+  first = std::min(first, rows);
+  count = std::min(count, rows - first);
+  if (channels.empty())
+    for (std::size_t c = 0; c < layout.size(); ++c) channels.push_back(c);
+  std::lock_guard lock(readMutex_);
+  return readSeries(reader_, id, layout, first, count, channels);
 }
 
 bool Database::deleteRun(long long id) {
@@ -304,9 +332,28 @@ bool Database::deleteRun(long long id) {
   return sqlite3_changes(writer_) > 0;
 }
 
-void Database::checkpoint() {
+bool Database::checkpoint(bool truncate) {
   std::lock_guard lock(writeMutex_);
-  sqlite3_wal_checkpoint_v2(writer_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+  return sqlite3_wal_checkpoint_v2(writer_, nullptr, truncate ? SQLITE_CHECKPOINT_TRUNCATE : SQLITE_CHECKPOINT_PASSIVE,
+                                   nullptr, nullptr) == SQLITE_OK;
+}
+
+std::optional<std::string> Database::fileProblem() const {
+  struct stat st {};
+  if (::stat(path_.c_str(), &st) != 0)
+    return "the database file '" + path_.string() +
+           "' was deleted while labd runs: what labd writes now is lost at exit; restart labd (with --db)";
+  if (static_cast<unsigned long long>(st.st_dev) != device_ || static_cast<unsigned long long>(st.st_ino) != inode_)
+    return "the database file '" + path_.string() +
+           "' was replaced by another file while labd runs: labd still writes to the old one; restart labd";
+  return std::nullopt;
+}
+
+std::optional<unsigned long long> Database::freeBytes() const {
+  struct statvfs vfs {};
+  const auto dir = path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".");
+  if (::statvfs(dir.c_str(), &vfs) != 0) return std::nullopt;
+  return static_cast<unsigned long long>(vfs.f_bavail) * vfs.f_frsize;
 }
 
 std::string Database::integrityCheck() {

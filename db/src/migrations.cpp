@@ -1,6 +1,7 @@
 #include "robustlab/db/migrations.hpp"
 
 #include "robustlab/db/database.hpp"
+#include "robustlab/db/series.hpp"
 #include "robustlab/db/sqlite.hpp"
 
 #include <algorithm>
@@ -72,6 +73,8 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // Series chunks compressed (db/series.hpp): converts the raw float64 chunks of older runs.
+    Migration{"0003-series-compressed", "", convertRawSeries},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

@@ -5,11 +5,13 @@
 //   params  — the gains a run started with, one row per parameter
 //   events  — gain changes applied during the run (t, name, old, new)
 //   metrics — per joint and metric: value or the reason it is undefined
-//   series  — the samples, per channel in chunks of raw little-endian float64
+//   series  — the samples, per channel in compressed chunks (db/series.hpp)
 //
-// A run row is inserted with status "running" when the run starts; the rest is
-// written in one transaction when it ends, so a crash leaves a "running" row
-// that markInterrupted() turns into "aborted" at the next start-up.
+// A run row is inserted with status "running" when the run starts; while it
+// runs its samples and events are flushed about every second (flushRun); the
+// rest is written in one transaction when it ends, so a crash leaves a
+// "running" row with what was flushed, which markInterrupted() turns into
+// "interrupted" at the next start-up.
 //
 // Thread-safe: one connection for writes and one for reads, each behind a mutex
 // (WAL lets readers proceed while a run is being stored).
@@ -90,11 +92,18 @@ class Database {
   // mode, speed, seed, duration, Ts, createdAt, channels, joints, conditions, params.
   long long createRun(const RunRecord& record);
 
-  // Writes the end of a run in one transaction: the runs row (status, times,
-  // cause, steps), params, events, metrics and rows [0, rows) of the recorder.
-  void storeRun(const RunRecord& record, const lab::Recorder& recorder, std::size_t rows);
+  // Flushes a running run in one transaction: rows [from, to) of its samples
+  // (every chunk they touch; db/series.hpp), the events so far (record.events)
+  // and its progress (t_end, steps, rows = to). The status stays "running".
+  void flushRun(const RunRecord& record, const lab::Recorder& recorder, std::size_t from, std::size_t to);
 
-  // Runs left "running" by a crash become "aborted". Returns how many.
+  // Writes the end of a run in one transaction: the runs row (status, times,
+  // cause, steps), events, metrics and rows [from, rows) of the recorder (rows
+  // before `from` were flushed already).
+  void storeRun(const RunRecord& record, const lab::Recorder& recorder, std::size_t rows, std::size_t from = 0);
+
+  // Runs left "running" by a crash or kill become "interrupted", keeping what
+  // was flushed. Returns how many.
   int markInterrupted();
 
   // Summary fields only unless `details` (params, events, metrics).
@@ -103,20 +112,34 @@ class Database {
   std::vector<RunRecord> listRuns(const RunFilter& filter, long long* total);
   // The stored samples as a recorder with every row published; nullptr when absent.
   std::unique_ptr<lab::Recorder> loadSeries(long long id);
+  // Rows [first, first + count) (clipped to the stored rows) of the channels
+  // given by index (all when empty), as a recorder whose row 0 is `first`:
+  // pages of a long run without loading it whole. nullptr when absent.
+  std::unique_ptr<lab::Recorder> loadRows(long long id, std::size_t first, std::size_t count,
+                                          std::vector<std::size_t> channels = {});
   bool deleteRun(long long id);
 
   std::string integrityCheck();
-  // Copies the WAL into the database file (passive: never blocks readers).
-  // Automatic checkpoints are off so that storeRun() only appends to the WAL;
-  // the run manager's writer thread calls this when it has nothing to store.
-  void checkpoint();
+  // Copies the WAL into the database file. Passive: never blocks readers.
+  // `truncate`: waits for readers and then empties the WAL file, so it cannot
+  // grow without end (after a disk-full episode, for instance). Automatic
+  // checkpoints are off so that storeRun() only appends to the WAL; the run
+  // manager's writer thread calls this when it has nothing to store.
+  // Returns false when the checkpoint could not complete.
+  bool checkpoint(bool truncate = false);
 
-  static constexpr std::size_t kChunkRows = 16384;
+  // Whether the file at path() is still the one opened: a message naming the
+  // problem when it was deleted or replaced (writes would be lost), else nullopt.
+  std::optional<std::string> fileProblem() const;
+  // Bytes free for labd on the file system of the database.
+  std::optional<unsigned long long> freeBytes() const;
+
 
  private:
   void migrate();
 
   std::filesystem::path path_;
+  unsigned long long device_ = 0, inode_ = 0;  // the file opened
   sqlite3* writer_ = nullptr;
   sqlite3* reader_ = nullptr;
   std::mutex writeMutex_, readMutex_;

@@ -1,0 +1,73 @@
+// Storage of the series (db/series.hpp), per shipped preset: one run of each
+// (its first controller, its own duration, noise included), stored as the
+// database stores it — chunks of 8192 rows per channel, transform + byte
+// shuffle + zstd — and read back. Prints the table of docs/benchmarks.md:
+// bytes per value, the ratio to raw float64, and encode / decode speed
+// against a plain copy (what reading raw chunks cost before).
+//
+//   build/bin/bench_storage [--scenarios DIR]
+#include "robustlab/db/series.hpp"
+#include "robustlab/lab/run.hpp"
+#include "robustlab/lab/scenario.hpp"
+
+#include <bit>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+int main(int argc, char** argv) {
+  using Clock = std::chrono::steady_clock;
+  const std::string dir = argc > 2 && std::string(argv[1]) == "--scenarios" ? argv[2] : "";
+  const rl::lab::ScenarioLibrary lib(dir.empty() ? rl::lab::defaultScenarioDir() : std::filesystem::path(dir));
+  std::printf("| preset | controller | rows × channels | raw MB | stored MB | B/value | ratio | encode MB/s | decode MB/s | copy MB/s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  double totalValues = 0, totalBytes = 0, sumBpv = 0;
+  int presets = 0;
+  for (const auto& s : lib.all()) {
+    rl::lab::RunOptions opt;
+    opt.controller = s.controllers.empty() ? std::string() : s.controllers.front().id;
+    rl::lab::Run run(rl::lab::buildExperiment(s, opt));
+    run.runToEnd();
+    const auto& rec = run.recorder();
+    const std::size_t rows = rec.published(), nc = rec.channelCount();
+    std::vector<double> col(rl::db::kSeriesChunkRows), back(rl::db::kSeriesChunkRows), copy(rl::db::kSeriesChunkRows);
+    std::size_t bytes = 0;
+    double encodeS = 0, decodeS = 0, copyS = 0;
+    for (std::size_t c = 0; c < nc; ++c)
+      for (std::size_t a = 0; a < rows; a += rl::db::kSeriesChunkRows) {
+        const std::size_t n = std::min(rl::db::kSeriesChunkRows, rows - a);
+        for (std::size_t i = 0; i < n; ++i) col[i] = rec.at(a + i, c);
+        auto t0 = Clock::now();
+        const std::string blob = rl::db::encodeChunk(std::span<const double>(col.data(), n));
+        auto t1 = Clock::now();
+        rl::db::decodeChunk(blob.data(), blob.size(), std::span<double>(back.data(), n));
+        auto t2 = Clock::now();
+        std::memcpy(copy.data(), col.data(), n * 8);
+        auto t3 = Clock::now();
+        encodeS += std::chrono::duration<double>(t1 - t0).count();
+        decodeS += std::chrono::duration<double>(t2 - t1).count();
+        copyS += std::chrono::duration<double>(t3 - t2).count();
+        for (std::size_t i = 0; i < n; ++i)
+          if (std::bit_cast<std::uint64_t>(back[i]) != std::bit_cast<std::uint64_t>(col[i])) {
+            std::fprintf(stderr, "%s: round trip differs at row %zu channel %zu\n", s.id.c_str(), a + i, c);
+            return 1;
+          }
+        bytes += blob.size() + 40;  // + the row's other columns and SQLite's overhead, about
+      }
+    const double values = static_cast<double>(rows * nc), raw = values * 8;
+    const double bpv = static_cast<double>(bytes) / values;
+    std::printf("| %s | %s | %zu × %zu | %.1f | %.2f | %.2f | %.1f | %.0f | %.0f | %.0f |\n", s.id.c_str(),
+                opt.controller.c_str(), rows, nc, raw / 1e6, static_cast<double>(bytes) / 1e6, bpv,
+                raw / static_cast<double>(bytes), raw / 1e6 / encodeS, raw / 1e6 / decodeS,
+                raw / 1e6 / std::max(copyS, 1e-9));
+    totalValues += values;
+    totalBytes += static_cast<double>(bytes);
+    sumBpv += bpv;
+    ++presets;
+  }
+  std::printf("\nmean over the %d presets: %.2f B/value; over all their values: %.2f B/value (raw: 8)\n", presets,
+              sumBpv / presets, totalBytes / totalValues);
+  return 0;
+}

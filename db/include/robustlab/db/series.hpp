@@ -1,0 +1,52 @@
+// A run's samples in the database: per channel, in chunks of kChunkRows rows
+// on a fixed grid (chunk k holds rows [k·R, (k+1)·R)), each chunk compressed
+// losslessly (bit-exact).
+//
+// Chunk encoding: the float64 bit patterns go through one integer transform —
+// none, delta, xor with the previous value, or second-order delta (the one
+// that compresses best is chosen per chunk) — then a byte shuffle (all first
+// bytes, then all second bytes, …), then zstd. Blob = [1: format 1][1:
+// transform][zstd frame of n·8 bytes]. Only integer arithmetic, so the round
+// trip is exact on any build.
+//
+// A running run is flushed incrementally: writeSeries(from, to) writes the
+// chunks rows [from, to) touch, the last one possibly partial; the next flush
+// rewrites that partial chunk whole (INSERT OR REPLACE), so storage ends with
+// one row per (run, channel, chunk) however often it was flushed.
+#pragma once
+
+#include "robustlab/lab/recorder.hpp"
+
+#include <sqlite3.h>
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace rl::db {
+
+inline constexpr std::size_t kSeriesChunkRows = 8192;
+
+// Encodes n values (chooses the transform); bit-exact with decodeChunk.
+std::string encodeChunk(std::span<const double> values);
+// Decodes into `out` (its size is the value count); DbError when the blob is
+// damaged or does not hold out.size() values. Also reads format 0 (raw float64).
+void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
+
+// Writes rows [from, to) of `rec` for run `id` (inside the caller's
+// transaction): every chunk those rows touch, whole from its first row.
+void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to);
+
+// Rows [first, first + count) of run `id`'s channels `channels` (indices into
+// `layout`), as a recorder whose row 0 is `first`; `layout` is the run's full
+// channel list. Throws DbError on a missing or damaged chunk.
+std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::vector<lab::Channel>& layout,
+                                          std::size_t first, std::size_t count,
+                                          const std::vector<std::size_t>& channels);
+
+// The migration step converting raw float64 chunks (format 0) to encoded ones.
+void convertRawSeries(sqlite3* db);
+
+}  // namespace rl::db

@@ -1,0 +1,240 @@
+#include "robustlab/db/series.hpp"
+
+#include "robustlab/db/sqlite.hpp"
+
+#include <zstd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <map>
+
+namespace rl::db {
+
+static_assert(std::endian::native == std::endian::little, "series blobs hold little-endian float64 bit patterns");
+
+namespace {
+
+constexpr unsigned char kFormat = 1;
+constexpr int kLevel = 3;
+enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, stored = 255 };
+
+struct Contexts {
+  ZSTD_CCtx* c = ZSTD_createCCtx();
+  ZSTD_DCtx* d = ZSTD_createDCtx();
+  ~Contexts() {
+    ZSTD_freeCCtx(c);
+    ZSTD_freeDCtx(d);
+  }
+};
+Contexts& contexts() {
+  thread_local Contexts ctx;
+  return ctx;
+}
+
+void forward(const std::vector<std::uint64_t>& u, Transform t, std::vector<std::uint64_t>& w) {
+  const std::size_t n = u.size();
+  w.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t p1 = i >= 1 ? u[i - 1] : 0, p2 = i >= 2 ? u[i - 2] : 0;
+    switch (t) {
+      case delta: w[i] = u[i] - p1; break;
+      case xorPrev: w[i] = u[i] ^ p1; break;
+      case delta2: w[i] = u[i] - (2 * p1 - p2); break;
+      default: w[i] = u[i]; break;
+    }
+  }
+}
+
+void inverse(std::vector<std::uint64_t>& w, Transform t) {
+  const std::size_t n = w.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t p1 = i >= 1 ? w[i - 1] : 0, p2 = i >= 2 ? w[i - 2] : 0;
+    switch (t) {
+      case delta: w[i] = w[i] + p1; break;
+      case xorPrev: w[i] = w[i] ^ p1; break;
+      case delta2: w[i] = w[i] + (2 * p1 - p2); break;
+      default: break;
+    }
+  }
+}
+
+// Byte b of value i goes to b·n + i.
+void shuffle(const std::vector<std::uint64_t>& w, std::string& out) {
+  const std::size_t n = w.size();
+  out.resize(n * 8);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t b = 0; b < 8; ++b) out[b * n + i] = static_cast<char>((w[i] >> (8 * b)) & 0xff);
+}
+
+void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t>& w) {
+  w.assign(n, 0);
+  for (std::size_t b = 0; b < 8; ++b)
+    for (std::size_t i = 0; i < n; ++i) w[i] |= static_cast<std::uint64_t>(in[b * n + i]) << (8 * b);
+}
+
+}  // namespace
+
+std::string encodeChunk(std::span<const double> values) {
+  const std::size_t n = values.size();
+  std::vector<std::uint64_t> u(n), w;
+  if (n) std::memcpy(u.data(), values.data(), n * 8);
+  std::string shuffled, best;
+  unsigned char bestT = stored;
+  std::string frame(ZSTD_compressBound(n * 8), '\0');
+  for (Transform t : {none, delta, xorPrev, delta2}) {
+    forward(u, t, w);
+    shuffle(w, shuffled);
+    const std::size_t size =
+        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
+    if (ZSTD_isError(size)) continue;
+    if (best.empty() || size < best.size()) {
+      best.assign(frame.data(), size);
+      bestT = t;
+    }
+  }
+  std::string out;
+  if (best.empty() || best.size() + 2 >= n * 8) {
+    // Incompressible: kept as is (still 2 bytes longer than raw, so never taken for format 0).
+    out.resize(2 + n * 8);
+    out[0] = static_cast<char>(kFormat);
+    out[1] = static_cast<char>(stored);
+    if (n) std::memcpy(out.data() + 2, values.data(), n * 8);
+    return out;
+  }
+  out.reserve(2 + best.size());
+  out += static_cast<char>(kFormat);
+  out += static_cast<char>(bestT);
+  out += best;
+  return out;
+}
+
+void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
+  const auto* p = static_cast<const unsigned char*>(blob);
+  const std::size_t n = out.size();
+  if (bytes == n * 8) {  // format 0: raw float64 (databases before compression)
+    if (n) std::memcpy(out.data(), p, n * 8);
+    return;
+  }
+  if (bytes < 2 || p[0] != kFormat) throw DbError("series chunk: unknown format");
+  const auto t = static_cast<Transform>(p[1]);
+  if (t == stored) {
+    if (bytes != 2 + n * 8) throw DbError("series chunk: stored chunk of the wrong size");
+    if (n) std::memcpy(out.data(), p + 2, n * 8);
+    return;
+  }
+  if (t != none && t != delta && t != xorPrev && t != delta2) throw DbError("series chunk: unknown transform");
+  std::string shuffled(n * 8, '\0');
+  const std::size_t got = ZSTD_decompressDCtx(contexts().d, shuffled.data(), shuffled.size(), p + 2, bytes - 2);
+  if (ZSTD_isError(got) || got != n * 8)
+    throw DbError(std::string("series chunk: damaged (") + (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size") + ")");
+  std::vector<std::uint64_t> w;
+  unshuffle(reinterpret_cast<const unsigned char*>(shuffled.data()), n, w);
+  inverse(w, t);
+  if (n) std::memcpy(out.data(), w.data(), n * 8);
+}
+
+void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to) {
+  to = std::min(to, rec.published());
+  if (to <= from) return;
+  Stmt s(db, "INSERT OR REPLACE INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,?,?,?,?)");
+  std::vector<double> buf(kSeriesChunkRows);
+  for (std::size_t k = from / kSeriesChunkRows; k * kSeriesChunkRows < to; ++k) {
+    const std::size_t a = k * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
+    for (std::size_t c = 0; c < rec.channelCount(); ++c) {
+      for (std::size_t r = a; r < b; ++r) buf[r - a] = rec.at(r, c);
+      const std::string blob = encodeChunk(std::span<const double>(buf.data(), b - a));
+      s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
+      s.bind(4, static_cast<long long>(a)).bind(5, static_cast<long long>(b - a)).bindBlob(6, blob.data(), blob.size());
+      s.run();
+    }
+  }
+}
+
+std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::vector<lab::Channel>& layout,
+                                          std::size_t first, std::size_t count,
+                                          const std::vector<std::size_t>& channels) {
+  std::vector<lab::Channel> picked;
+  std::string list;
+  std::map<std::size_t, std::size_t> column;  // stored channel → column in the result
+  for (std::size_t c : channels) {
+    if (c >= layout.size()) throw DbError("run " + std::to_string(id) + ": no channel " + std::to_string(c));
+    column[c] = picked.size();
+    picked.push_back(layout[c]);
+    list += (list.empty() ? "" : ",") + std::to_string(c);
+  }
+  auto rec = std::make_unique<lab::Recorder>(std::move(picked), count);
+  if (count == 0 || channels.empty()) return rec;
+  Stmt s(db, "SELECT channel, first_row, count, data FROM series WHERE run_id=?1 AND channel IN (" + list +
+                 ") AND first_row < ?2 AND first_row + count > ?3 ORDER BY first_row, channel");
+  s.bind(1, id).bind(2, static_cast<long long>(first + count)).bind(3, static_cast<long long>(first));
+  const std::size_t nc = channels.size();
+  std::vector<std::vector<double>> cols(nc);
+  std::size_t next = first;  // next row to fill
+  long long groupFirst = -1;
+  std::size_t groupCount = 0, groupSeen = 0;
+  auto flush = [&] {
+    if (groupFirst < 0) return;
+    if (groupSeen != nc)
+      throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) + " is missing a channel");
+    const auto g = static_cast<std::size_t>(groupFirst);
+    if (g > next) throw DbError("run " + std::to_string(id) + ": series rows " + std::to_string(next) + "… are missing");
+    const std::size_t end = std::min(g + groupCount, first + count);
+    for (std::size_t r = next; r < end; ++r) {
+      auto row = rec->beginRow();
+      if (row.empty()) throw DbError("out of memory loading run " + std::to_string(id));
+      for (std::size_t c = 0; c < nc; ++c) row[c] = cols[c][r - g];
+      rec->commitRow();
+    }
+    next = std::max(next, end);
+  };
+  while (s.step()) {
+    const auto c = static_cast<std::size_t>(s.i64(0));
+    const long long f = s.i64(1);
+    const auto n = static_cast<std::size_t>(s.i64(2));
+    if (f != groupFirst) {
+      flush();
+      groupFirst = f;
+      groupCount = n;
+      groupSeen = 0;
+    }
+    if (n != groupCount) throw DbError("run " + std::to_string(id) + ": series chunks of unequal length");
+    std::size_t bytes = 0;
+    const void* blob = s.blob(3, &bytes);
+    auto& col = cols[column.at(c)];
+    col.resize(n);
+    decodeChunk(blob, bytes, col);
+    ++groupSeen;
+  }
+  flush();
+  if (next < first + count)
+    throw DbError("run " + std::to_string(id) + ": series rows " + std::to_string(next) + "… are missing");
+  return rec;
+}
+
+void convertRawSeries(sqlite3* db) {
+  // Raw chunks are exactly count·8 bytes; everything else is already encoded.
+  std::vector<long long> rowids;
+  {
+    Stmt s(db, "SELECT rowid FROM series WHERE length(data) = count * 8");
+    while (s.step()) rowids.push_back(s.i64(0));
+  }
+  Stmt get(db, "SELECT count, data FROM series WHERE rowid=?");
+  Stmt put(db, "UPDATE series SET data=? WHERE rowid=?");
+  std::vector<double> values;
+  for (long long rowid : rowids) {
+    get.bind(1, rowid);
+    if (!get.step()) continue;
+    values.resize(static_cast<std::size_t>(get.i64(0)));
+    std::size_t bytes = 0;
+    const void* blob = get.blob(1, &bytes);
+    decodeChunk(blob, bytes, values);
+    get.reset();
+    const std::string encoded = encodeChunk(values);
+    put.bindBlob(1, encoded.data(), encoded.size()).bind(2, rowid);
+    put.run();
+  }
+}
+
+}  // namespace rl::db

@@ -1,0 +1,197 @@
+// Compressed series storage (db/series.hpp): bit-exact round trips of every
+// kind of value, incremental flushing that ends with the same chunks as one
+// store, paged reads, and the named migration that converts raw chunks.
+#include "robustlab/db/database.hpp"
+#include "robustlab/db/series.hpp"
+#include "robustlab/db/sqlite.hpp"
+
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <random>
+
+namespace {
+
+namespace fs = std::filesystem;
+using rl::db::Database;
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "rl-series-XXXXXX").string();
+    path = mkdtemp(tmpl.data());
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+bool sameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+void expectRoundTrip(const std::vector<double>& v, const char* what) {
+  const std::string blob = rl::db::encodeChunk(v);
+  std::vector<double> back(v.size());
+  rl::db::decodeChunk(blob.data(), blob.size(), back);
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_TRUE(sameBits(v[i], back[i])) << what << " at " << i;
+  EXPECT_NE(blob.size(), v.size() * 8) << "an encoded chunk must never look like a raw one";
+}
+
+TEST(SeriesCodec, RoundTripIsBitExactForEveryKindOfValue) {
+  std::mt19937_64 rng(18);
+  std::vector<double> random(5000), smooth(5000), ramp(5000), constant(5000, 0.1), special;
+  for (auto& x : random) x = std::bit_cast<double>(rng());  // NaN payloads, denormals, anything
+  for (std::size_t i = 0; i < smooth.size(); ++i) smooth[i] = std::sin(0.001 * static_cast<double>(i)) + 1e-5 * std::normal_distribution<>()(rng);
+  for (std::size_t i = 0; i < ramp.size(); ++i) ramp[i] = static_cast<double>(i) * 0.0005;
+  special = {0.0, -0.0, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+             std::numeric_limits<double>::quiet_NaN(), std::bit_cast<double>(0x7ff4000000000001ull),
+             std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(), 1.0, -1.0};
+  expectRoundTrip(random, "random bits");
+  expectRoundTrip(smooth, "smooth with noise");
+  expectRoundTrip(ramp, "time ramp");
+  expectRoundTrip(constant, "constant");
+  expectRoundTrip(special, "special values");
+  expectRoundTrip({}, "empty");
+  expectRoundTrip({42.0}, "one value");
+  // Structure compresses: a time ramp and a constant to a small fraction of 8 bytes a value.
+  EXPECT_LT(rl::db::encodeChunk(ramp).size(), ramp.size());
+  EXPECT_LT(rl::db::encodeChunk(constant).size(), constant.size() / 20);
+}
+
+TEST(SeriesCodec, DamagedChunksAreRefusedNotMisread) {
+  std::vector<double> v(1000);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::cos(0.01 * static_cast<double>(i));
+  std::string blob = rl::db::encodeChunk(v);
+  std::vector<double> out(v.size());
+  std::string cut = blob.substr(0, blob.size() / 2);
+  EXPECT_THROW(rl::db::decodeChunk(cut.data(), cut.size(), out), rl::db::DbError);
+  std::vector<double> wrongSize(v.size() + 1);
+  EXPECT_THROW(rl::db::decodeChunk(blob.data(), blob.size(), wrongSize), rl::db::DbError);
+  blob[0] = 7;
+  EXPECT_THROW(rl::db::decodeChunk(blob.data(), blob.size(), out), rl::db::DbError);
+}
+
+std::vector<rl::lab::Channel> channels() {
+  return {{"t", "s", "time", -1, ""}, {"q1", "rad", "q", 0, ""}, {"tau1", "N·m", "tau", 0, ""}};
+}
+
+rl::db::RunRecord meta() {
+  rl::db::RunRecord m;
+  m.scenario = "synthetic";
+  m.controller = "smc";
+  m.duration = 10;
+  m.Ts = 0.0005;
+  m.createdAt = rl::db::isoNow();
+  nlohmann::json ch = nlohmann::json::array();
+  for (const auto& c : channels()) ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
+  m.channels = ch;
+  return m;
+}
+
+void fill(rl::lab::Recorder& rec, std::size_t rows) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<> noise(0, 1e-4);
+  for (std::size_t r = rec.published(); r < rows; ++r) {
+    auto row = rec.beginRow();
+    row[0] = static_cast<double>(r) * 0.0005;
+    row[1] = 1 - std::exp(-0.001 * static_cast<double>(r)) + noise(rng);
+    row[2] = std::sin(0.01 * static_cast<double>(r));
+    rec.commitRow();
+  }
+}
+
+TEST(SeriesStore, IncrementalFlushesEndWithTheSameSamplesAsOneStore) {
+  TempDir dir;
+  Database db(dir.path / "s.db");
+  const std::size_t rows = 20001;  // three chunks, the last partial
+  rl::lab::Recorder rec(channels(), rows);
+  auto m = meta();
+  m.id = db.createRun(m);
+  std::size_t flushed = 0;
+  for (std::size_t upTo : {1500u, 1501u, 8192u, 9000u, 16385u, 19999u}) {
+    fill(rec, upTo);
+    db.flushRun(m, rec, flushed, upTo);
+    flushed = upTo;
+    EXPECT_EQ(db.getRun(m.id, false)->rows, static_cast<long long>(upTo));
+    const auto back = db.loadSeries(m.id);
+    ASSERT_EQ(back->published(), upTo);
+    for (std::size_t r = 0; r < upTo; r += 97) ASSERT_TRUE(sameBits(back->at(r, 1), rec.at(r, 1))) << r;
+  }
+  fill(rec, rows);
+  auto fin = m;
+  fin.status = "completed";
+  fin.rows = static_cast<long long>(rows);
+  db.storeRun(fin, rec, rows, flushed);
+  const auto back = db.loadSeries(m.id);
+  ASSERT_EQ(back->published(), rows);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < 3; ++c) ASSERT_TRUE(sameBits(back->at(r, c), rec.at(r, c))) << r << "," << c;
+  // One row per channel and chunk, however often it was flushed.
+  const long long chunks = db.read([&](sqlite3* h) {
+    rl::db::Stmt s(h, "SELECT count(*) FROM series WHERE run_id=?");
+    s.bind(1, m.id);
+    s.step();
+    return s.i64(0);
+  });
+  EXPECT_EQ(chunks, 3 * 3);
+  // Pages: any window, any channel subset.
+  const auto page = db.loadRows(m.id, 8000, 500, {2});
+  ASSERT_EQ(page->published(), 500u);
+  ASSERT_EQ(page->channelCount(), 1u);
+  for (std::size_t i = 0; i < 500; ++i) ASSERT_TRUE(sameBits(page->at(i, 0), rec.at(8000 + i, 2)));
+}
+
+// Databases from before compression hold raw float64 chunks: the named
+// migration converts them, bit-exactly.
+TEST(SeriesStore, MigrationConvertsRawChunks) {
+  TempDir dir;
+  const auto path = dir.path / "old.db";
+  const std::size_t rows = 3000;
+  rl::lab::Recorder rec(channels(), rows);
+  fill(rec, rows);
+  long long id = 0;
+  {
+    Database db(path);
+    auto m = meta();
+    id = db.createRun(m);
+    auto fin = m;
+    fin.id = id;
+    fin.status = "completed";
+    db.storeRun(fin, rec, rows);
+    // Make it look like an old database: raw chunks, the migration not applied.
+    db.write([&](sqlite3* h) {
+      rl::db::exec(h, "DELETE FROM series");
+      rl::db::Stmt s(h, "INSERT INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,0,0,?,?)");
+      for (std::size_t c = 0; c < 3; ++c) {
+        std::vector<double> col(rows);
+        for (std::size_t r = 0; r < rows; ++r) col[r] = rec.at(r, c);
+        s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(rows));
+        s.bindBlob(4, col.data(), col.size() * 8);
+        s.run();
+      }
+      rl::db::exec(h, "DELETE FROM schema_migrations WHERE name='0003-series-compressed'");
+    });
+  }
+  Database db(path);
+  const long long raw = db.read([&](sqlite3* h) {
+    rl::db::Stmt s(h, "SELECT count(*) FROM series WHERE length(data) = count * 8");
+    s.step();
+    return s.i64(0);
+  });
+  EXPECT_EQ(raw, 0) << "raw chunks left after the migration";
+  const auto back = db.loadSeries(id);
+  ASSERT_EQ(back->published(), rows);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < 3; ++c) ASSERT_TRUE(sameBits(back->at(r, c), rec.at(r, c)));
+}
+
+TEST(Recorder, GrowsInChunksAsRowsAreRecorded) {
+  rl::lab::Recorder rec(channels(), 10'000'000);  // 240 MB if it were allocated at once
+  EXPECT_LE(rec.allocatedBytes(), 1u << 20);
+  fill(rec, 100000);
+  EXPECT_LE(rec.allocatedBytes(), 100000 * 3 * 8 + (2u << 20));
+  for (std::size_t r = 0; r < 100000; r += 1000) EXPECT_EQ(rec.at(r, 0), static_cast<double>(r) * 0.0005);
+}
+
+}  // namespace
