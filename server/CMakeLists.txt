@@ -16,8 +16,12 @@ add_library(robustlab_server
   src/handlers_reports.cpp
   src/handlers_hardware.cpp
   src/handlers_static.cpp
+  src/request_policy.cpp
   src/api.cpp
   src/report.cpp
+  src/worker_pool.cpp
+  src/http_session.cpp
+  src/ws_session.cpp
   src/http_server.cpp
 )
 add_library(robustlab::server ALIAS robustlab_server)

@@ -12,6 +12,7 @@
 //   RobustLab listening on http://127.0.0.1:8080/
 // SIGINT / SIGTERM: running runs are stopped and stored, then labd exits 0.
 #include "robustlab/db/database.hpp"
+#include "robustlab/db/instance_lock.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/http_server.hpp"
@@ -19,6 +20,7 @@
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
+#include <boost/asio/ip/address.hpp>
 
 #include <filesystem>
 #include <iostream>
@@ -37,14 +39,30 @@ int main(int argc, char** argv) {
   app.add_option("--bind", opt.bind, "address to listen on")->capture_default_str();
   app.add_option("--db", dbPath, "SQLite database file (its directory is created)")->capture_default_str();
   app.add_option("--web", webDir, "directory of the built dashboard (default: the source tree's web/dist)");
-  app.add_option("--allow-origin", opt.allowedOrigins, "extra Origin allowed to open WebSockets ('*': any); repeatable");
+  app.add_option("--allow-origin", opt.allowedOrigins,
+                 "extra Origin allowed to send state-changing requests and open WebSockets ('*': any); repeatable");
+  app.add_option("--allow-host", opt.allowedHosts,
+                 "extra Host name that reaches labd (DNS name, reverse proxy): NAME or NAME:PORT; repeatable");
   app.add_option("--scenarios", scenarioDir, "directory of scenario presets (default: the shipped ones)");
   app.add_option("--threads", opt.threads, "I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--workers", opt.workers, "worker threads (database, exports, reports)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--max-connections", opt.maxConnections,
+                 "open connections at most (0: the file-descriptor limit less a reserve)")
+      ->capture_default_str();
   app.add_option("--idle-timeout", idleSeconds, "seconds before an idle HTTP connection is closed")
       ->check(CLI::Range(1, 3600))
       ->capture_default_str();
   app.add_option("--hardware", hardwarePort, "serial port of the arm (or an emulator's link); enables hardware runs");
   app.add_option("--arm-config", armConfig, "arm configuration (JSON) for --hardware")->capture_default_str();
+  unsigned long memoryBudgetMiB = 1024, minFreeDiskMiB = 256;
+  app.add_option("--memory-budget", memoryBudgetMiB,
+                 "MiB of samples labd holds in memory at once (live runs, replays); past it: 503")
+      ->check(CLI::Range(16ul, 1ul << 20))
+      ->capture_default_str();
+  app.add_option("--min-free-disk", minFreeDiskMiB, "MiB of free disk below which new runs are refused")
+      ->capture_default_str();
   bool printRoutes = false;
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
@@ -62,19 +80,36 @@ int main(int argc, char** argv) {
       std::cerr << "labd: --web '" << webDir << "' is not a directory\n";
       return 2;
     }
+    // One labd per database: a second one would mark the first one's live runs interrupted.
+    db::InstanceLock dbLock(db::lockFileOf(dbPath), "the database '" + dbPath + "'");
     db::Database database(dbPath);
-    if (const int n = database.markInterrupted()) std::cerr << "labd: " << n << " interrupted run(s) marked aborted\n";
+    if (const int n = database.markInterrupted())
+      std::cerr << "labd: " << n << " run(s) left running by a previous labd marked interrupted (their flushed samples are kept)\n";
     // The arm outlives the run manager: its runs hold leases on it.
     std::unique_ptr<hw::HardwareBackend> hardware;
     if (!hardwarePort.empty()) {
       hardware = std::make_unique<hw::HardwareBackend>(hardwarePort, hw::ArmConfig::load(armConfig));
       std::cout << "labd: hardware '" << hardware->config().name << "' on " << hardwarePort << std::endl;
     }
-    server::RunManager runs(database);
+    server::Limits limits;
+    limits.memoryBudget = static_cast<std::size_t>(memoryBudgetMiB) << 20;
+    limits.minFreeDisk = static_cast<unsigned long long>(minFreeDiskMiB) << 20;
+    server::RunManager runs(database, limits);
     server::Api api(lib, runs, database, web, hardware.get());
     server::HttpServer http(api, runs, opt);
     http.listen();
-    std::cout << "RobustLab listening on http://" << opt.bind << ":" << http.port() << "/" << std::endl;
+    std::cout << "RobustLab listening on " << http.url() << std::endl;
+    const auto bound = boost::asio::ip::make_address(opt.bind);
+    if (bound.is_unspecified())
+      std::cout << "labd: WARNING: listening on every network interface (" << opt.bind
+                << "): anyone who can reach this machine on port " << http.port()
+                << " can open the dashboard, start and stop runs, delete them"
+                << (hardware ? " and move the arm" : "") << ". On this machine use http://127.0.0.1:" << http.port()
+                << "/. Bind 127.0.0.1 (the default) unless every user of this network may do that." << std::endl;
+    else if (!bound.is_loopback())
+      std::cout << "labd: WARNING: listening on " << opt.bind << ", beyond this machine: anyone who can reach "
+                << opt.bind << ":" << http.port() << " can start and stop runs" << (hardware ? " and move the arm" : "")
+                << "." << std::endl;
     if (web.empty()) std::cout << "labd: the dashboard is not built; serving a placeholder page" << std::endl;
     http.run();
     std::cout << "labd: stopped" << std::endl;

@@ -95,6 +95,8 @@ Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db
 
 Response Api::handle(const Request& req) noexcept {
   try {
+    // Cross-site protection first, whatever the route (Host, Origin, content type).
+    if (auto refused = checkRequest(req, policy_)) return std::move(*refused);
     auto split = splitTarget(req.target);
     if (!split) return errorResponse(400, "bad_request", "the request target has a malformed %-escape");
     return route(req, split->first, split->second);
@@ -108,6 +110,14 @@ Response Api::handle(const Request& req) noexcept {
   } catch (...) {
     return errorResponse(500, "internal", "internal error");
   }
+}
+
+bool Api::answersInline(const Request& req) const {
+  auto split = splitTarget(req.target);
+  if (!split) return true;  // answered at once with 400
+  for (const auto& m : matchRoutes(split->first))
+    if (m.route->method == req.method) return m.route->exec == Exec::io;
+  return false;
 }
 
 std::optional<long long> Api::streamTarget(const std::string& target) {

@@ -40,6 +40,10 @@ std::string samplesFrame(const lab::Recorder& rec, std::size_t first, std::size_
   return out;
 }
 
+std::string dumpJson(const nlohmann::json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 nlohmann::json channelsJson(const std::vector<lab::Channel>& channels) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& c : channels)

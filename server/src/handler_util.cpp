@@ -2,6 +2,7 @@
 
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/frames.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -35,7 +36,7 @@ std::vector<std::string> splitList(const std::string& s) {
 Response jsonResponse(int status, const json& body) {
   Response r;
   r.status = status;
-  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
+  r.body = dumpJson(body);
   return r;
 }
 
@@ -185,7 +186,7 @@ RunData runData(ApiServices& svc, long long id, bool withSeries) {
   if (!rec) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
   d.record = std::move(*rec);
   if (withSeries) {
-    d.stored = svc.db.loadSeries(id);
+    d.stored = svc.runs.storedSeries(id);  // shared with other readers of the run
     if (!d.stored) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
   }
   return d;

@@ -18,6 +18,7 @@ Response getRun(ApiServices& svc, RouteContext& ctx);
 Response deleteRun(ApiServices& svc, RouteContext& ctx);
 Response patchRunParams(ApiServices& svc, RouteContext& ctx);
 Response postRunStop(ApiServices& svc, RouteContext& ctx);
+Response postRunStore(ApiServices& svc, RouteContext& ctx);
 Response postRunConditions(ApiServices& svc, RouteContext& ctx);
 
 // handlers_series.cpp

@@ -9,8 +9,28 @@ namespace rl::server {
 
 using nlohmann::json;
 
+// Cheap (a stat and a statvfs): answered on the I/O thread, so it stays fast
+// while the workers are busy.
 Response getHealth(ApiServices& svc, RouteContext&) {
-  return jsonResponse(200, {{"status", "ok"}, {"version", "0.1.0"}, {"runs_active", svc.runs.activeCount()}});
+  const auto fileProblem = svc.db.fileProblem();
+  const auto free = svc.db.freeBytes();
+  const auto minFree = svc.runs.limits().minFreeDisk;
+  const bool diskOk = !free || *free >= minFree;
+  json problems = json::array();
+  if (fileProblem) problems.push_back(*fileProblem);
+  if (!diskOk)
+    problems.push_back("the disk of the database has " + std::to_string(*free >> 20) + " MiB free, below " +
+                       std::to_string(minFree >> 20) + " MiB: new runs are refused");
+  json disk = {{"path", svc.db.path().string()}, {"min_free_bytes", minFree}, {"ok", diskOk}};
+  disk["free_bytes"] = free ? json(*free) : json();
+  const auto& mem = svc.runs.memory();
+  return jsonResponse(200, {{"status", problems.empty() ? "ok" : "degraded"},
+                            {"version", "0.1.0"},
+                            {"runs_active", svc.runs.activeCount()},
+                            {"database", {{"path", svc.db.path().string()}, {"ok", !fileProblem}}},
+                            {"disk", disk},
+                            {"memory", {{"used_bytes", mem.used()}, {"budget_bytes", mem.limit()}}},
+                            {"problems", problems}});
 }
 
 Response getScenarios(ApiServices& svc, RouteContext&) {

@@ -2,6 +2,8 @@
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
+#include "robustlab/server/frames.hpp"
+
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/lab/output.hpp"
@@ -13,6 +15,10 @@
 namespace rl::server {
 
 using nlohmann::json;
+
+namespace {
+constexpr double kMinSpeed = 0.01, kMaxSpeed = 100;
+}  // namespace
 
 Response postRun(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
@@ -28,7 +34,7 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
   }
   if (body.contains("seed")) {
     if (!body["seed"].is_number_unsigned())
-      throw ApiError(400, "wrong_type", "'seed' must be a non-negative integer, got " + body["seed"].dump());
+      throw ApiError(400, "wrong_type", "'seed' must be a non-negative integer, got " + dumpJson(body["seed"]));
     opt.seed = body["seed"].get<std::uint64_t>();
   }
   if (body.contains("ideal")) {
@@ -40,7 +46,7 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
   if (body.contains("mode")) {
     const std::vector<std::string> modes = {"realtime", "fast"};
     if (!body["mode"].is_string() || std::find(modes.begin(), modes.end(), body["mode"].get<std::string>()) == modes.end())
-      throw ApiError(400, "bad_request", "'mode' must be \"realtime\" or \"fast\", got " + body["mode"].dump(), modes);
+      throw ApiError(400, "bad_request", "'mode' must be \"realtime\" or \"fast\", got " + dumpJson(body["mode"]), modes);
     meta.mode = body["mode"].get<std::string>();
   }
   meta.speed = 1;
@@ -48,15 +54,17 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     if (!body["speed"].is_number())
       throw ApiError(400, "wrong_type", std::string("'speed' must be a number, got ") + body["speed"].type_name());
     meta.speed = body["speed"].get<double>();
-    if (!(meta.speed > 0) || meta.speed > 100)
-      throw ApiError(400, "out_of_range", "speed " + lab::formatNumber(meta.speed) + " is out of range; allowed: (0, 100]");
+    // A floor: below it a run would take days per second of simulated time.
+    if (!(meta.speed >= kMinSpeed) || meta.speed > kMaxSpeed)
+      throw ApiError(400, "out_of_range", "speed " + lab::formatNumber(meta.speed) + " is out of range; allowed: [" +
+                                              lab::formatNumber(kMinSpeed) + ", " + lab::formatNumber(kMaxSpeed) + "]");
   }
   meta.backend = "sim";
   if (body.contains("backend")) {
     const std::vector<std::string> backends = {"sim", "hardware"};
     if (!body["backend"].is_string() ||
         std::find(backends.begin(), backends.end(), body["backend"].get<std::string>()) == backends.end())
-      throw ApiError(400, "bad_request", "'backend' must be \"sim\" or \"hardware\", got " + body["backend"].dump(),
+      throw ApiError(400, "bad_request", "'backend' must be \"sim\" or \"hardware\", got " + dumpJson(body["backend"]),
                      backends);
     meta.backend = body["backend"].get<std::string>();
   }
@@ -90,7 +98,8 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
 
 Response listRuns(ApiServices& svc, RouteContext& ctx) {
   db::RunFilter f;
-  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted"};
+  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted",
+                                             "interrupted"};
   if (auto it = ctx.query.find("scenario"); it != ctx.query.end()) f.scenario = it->second;
   if (auto it = ctx.query.find("controller"); it != ctx.query.end()) f.controller = it->second;
   if (auto it = ctx.query.find("status"); it != ctx.query.end() && !it->second.empty()) {
@@ -173,7 +182,7 @@ Response patchRunParams(ApiServices& svc, RouteContext& ctx) {
 Response postRunStop(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
   if (auto live = svc.runs.find(id); live && !live->deleteRequested()) {
-    live->run->requestStop();
+    live->stop();
     // Wait briefly for the loop to see it, so the answer carries the end status.
     for (int i = 0; i < 200 && !live->ended(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     return jsonResponse(200, {{"status", live->ended() ? live->final().status : std::string("stopping")}});
@@ -181,6 +190,20 @@ Response postRunStop(ApiServices& svc, RouteContext& ctx) {
   auto rec = svc.db.getRun(id, false);
   if (!rec) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
   return jsonResponse(200, {{"status", rec->status}});
+}
+
+Response postRunStore(ApiServices& svc, RouteContext& ctx) {
+  const long long id = ctx.idParam();
+  if (auto live = svc.runs.find(id); live && live->storeFailed()) {
+    if (auto problem = svc.runs.storageProblem()) throw ApiError(503, "storage_error", *problem);
+    svc.runs.retryStore(id);
+    // Wait a little for the outcome, so that the answer carries it.
+    for (int i = 0; i < 250 && !live->stored(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return jsonResponse(live->stored() ? 200 : 202,
+                        {{"stored", live->stored()}, {"status", live->final().status}, {"cause", live->final().cause}});
+  }
+  if (!svc.runs.find(id) && !svc.db.getRun(id, false)) throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
+  throw ApiError(409, "conflict", "run " + std::to_string(id) + " is not waiting to be stored (it is stored, or still running)");
 }
 
 Response postRunConditions(ApiServices& svc, RouteContext& ctx) {

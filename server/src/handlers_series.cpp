@@ -65,7 +65,7 @@ Response getRunSeries(ApiServices& svc, RouteContext& ctx) {
   const auto maxPoints = static_cast<std::size_t>(intParam(ctx.query, "max_points", 2000, 2, 1'000'000'000));
   const auto [a, b] = rowRange(rec, d.rows(), from, to);
   const std::size_t total = b - a;
-  std::string out = "{\"channels\":" + json(names).dump() + ",\"data\":[";
+  std::string out = "{\"channels\":" + dumpJson(json(names)) + ",\"data\":[";
   const bool decimate = total > maxPoints;
   const std::size_t buckets = maxPoints / 2;
   for (std::size_t k = 0; k < cols.size(); ++k) {
@@ -112,36 +112,133 @@ Response getRunSeries(ApiServices& svc, RouteContext& ctx) {
   return r;
 }
 
+namespace {
+
+constexpr std::size_t kPieceRows = 4096;  // rows per streamed piece of an export
+
+// Where an export reads its rows: a run in memory (live, or ended and not yet
+// left memory), or pages of a stored run read from the database as they are
+// sent — an export never holds a whole run.
+struct ExportSource {
+  ApiServices* svc = nullptr;
+  long long id = 0;
+  std::shared_ptr<LiveRun> live;  // keeps the live run's recorder
+  std::size_t rows = 0;
+  std::vector<lab::Channel> channels;
+
+  // Rows [a, a + n) of `cols` (all when empty): a recorder whose row 0 is a.
+  std::shared_ptr<const lab::Recorder> page(std::size_t a, std::size_t n, std::vector<std::size_t> cols) const {
+    if (live) return nullptr;  // read in place
+    auto rec = svc->db.loadRows(id, a, n, std::move(cols));
+    if (!rec || rec->published() < std::min(n, rows - a))
+      throw std::runtime_error("run " + std::to_string(id) + " changed while it was exported");
+    return rec;
+  }
+};
+
+ExportSource exportSource(ApiServices& svc, long long id, db::RunRecord& record) {
+  ExportSource src;
+  src.svc = &svc;
+  src.id = id;
+  auto d = runData(svc, id, false);
+  record = d.record;
+  src.live = d.live;
+  if (d.live) {
+    src.rows = d.rows();
+    src.channels = d.live->recorder().channels();
+  } else {
+    src.rows = static_cast<std::size_t>(std::max(0LL, d.record.rows));
+    for (const auto& c : d.record.channels)
+      src.channels.push_back({c.value("name", ""), c.value("unit", ""), c.value("group", ""), c.value("joint", -1),
+                              c.value("description", "")});
+  }
+  return src;
+}
+
+}  // namespace
+
+// Streamed: header, then pieces of kPieceRows rows (byte-identical to labctl's CSV).
 Response getRunCsv(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
-  auto d = runData(svc, id, true);
-  std::ostringstream os;
-  lab::writeCsv(d.series(), os, 0, d.rows());
+  db::RunRecord record;
+  auto src = std::make_shared<ExportSource>(exportSource(svc, id, record));
+  auto next = std::make_shared<std::size_t>(0);
+  auto headerSent = std::make_shared<bool>(false);
   Response r;
   r.contentType = "text/csv; charset=utf-8";
-  r.body = os.str();
   r.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".csv\"");
+  r.stream = [src, next, headerSent]() -> std::optional<std::string> {
+    std::ostringstream os;
+    if (!*headerSent) {
+      *headerSent = true;
+      lab::Recorder names(src->channels, 0);
+      lab::writeCsvHeader(names, os);
+      return os.str();
+    }
+    if (*next >= src->rows) return std::nullopt;
+    const std::size_t a = *next, n = std::min(kPieceRows, src->rows - a);
+    if (src->live) {
+      lab::writeCsvRows(src->live->recorder(), os, a, a + n);
+    } else {
+      const auto page = src->page(a, n, {});
+      lab::writeCsvRows(*page, os, 0, n);
+    }
+    *next = a + n;
+    return os.str();
+  };
   return r;
 }
 
+// Streamed: the run, the channels, then each channel's column in pieces.
 Response getRunJson(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
-  auto d = runData(svc, id, true);
-  const auto& rec = d.series();
-  std::string out = "{\"run\":" + detailJson(d.record).dump(-1, ' ', false, json::error_handler_t::replace);
-  out += ",\"channels\":" + channelsJson(rec.channels()).dump() + ",\"data\":[";
-  for (std::size_t c = 0; c < rec.channelCount(); ++c) {
-    out += c ? ",[" : "[";
-    for (std::size_t r = 0; r < d.rows(); ++r) {
-      if (r) out += ',';
-      appendNumber(out, rec.at(r, c));
-    }
-    out += ']';
-  }
-  out += "]}";
+  db::RunRecord record;
+  auto src = std::make_shared<ExportSource>(exportSource(svc, id, record));
+  struct State {
+    std::string head;
+    std::size_t channel = 0, row = 0;
+    bool headSent = false, done = false;
+  };
+  auto st = std::make_shared<State>();
+  st->head = "{\"run\":" + dumpJson(detailJson(record)) + ",\"channels\":" + dumpJson(channelsJson(src->channels)) +
+             ",\"data\":[";
   Response r;
-  r.body = std::move(out);
   r.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".json\"");
+  r.stream = [src, st]() -> std::optional<std::string> {
+    if (!st->headSent) {
+      st->headSent = true;
+      return std::move(st->head);
+    }
+    if (st->done) return std::nullopt;
+    std::string out;
+    if (st->channel >= src->channels.size()) {
+      st->done = true;
+      return std::string("]}");
+    }
+    const std::size_t c = st->channel;
+    if (st->row == 0) out += c ? ",[" : "[";
+    const std::size_t a = st->row, n = std::min(kPieceRows * 4, src->rows - std::min(a, src->rows));
+    if (src->live) {
+      const auto& rec = src->live->recorder();
+      for (std::size_t i = a; i < a + n; ++i) {
+        if (i) out += ',';
+        appendNumber(out, rec.at(i, c));
+      }
+    } else if (n) {
+      const auto page = src->page(a, n, {c});
+      for (std::size_t i = 0; i < n; ++i) {
+        if (a + i) out += ',';
+        appendNumber(out, page->at(i, 0));
+      }
+    }
+    st->row = a + n;
+    if (st->row >= src->rows) {
+      out += ']';
+      st->row = 0;
+      ++st->channel;
+    }
+    return out;
+  };
   return r;
 }
 

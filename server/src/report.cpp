@@ -1,6 +1,7 @@
 #include "robustlab/server/report.hpp"
 
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/frames.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -25,7 +26,7 @@ std::string num(double v, int precision = 4) {
 
 std::string valuesText(const json& v) {
   if (v.is_number()) return lab::formatNumber(v.get<double>());
-  if (!v.is_array()) return htmlEscape(v.dump());
+  if (!v.is_array()) return htmlEscape(dumpJson(v));
   std::string out;
   for (const auto& x : v) out += (out.empty() ? "" : ", ") + (x.is_number() ? lab::formatNumber(x.get<double>()) : std::string("–"));
   return v.size() == 1 ? out : "[" + out + "]";

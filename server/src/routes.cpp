@@ -18,7 +18,8 @@ using R = Resource;
 
 const std::array kRoutes = {
     // Catalogue
-    Route{"GET", "/api/health", A::public_, R::none, getHealth, "status, version and the number of active runs"},
+    Route{"GET", "/api/health", A::public_, R::none, getHealth,
+          "status, version, active runs, free disk and the database's state", Exec::io},
     Route{"GET", "/api/scenarios", A::catalogue, R::none, getScenarios, "the scenario presets"},
     Route{"GET", "/api/controllers", A::catalogue, R::none, getControllers, "controllers, parameter schemas, signals"},
     Route{"POST", "/api/conditions", A::catalogue, R::none, postConditions,
@@ -31,6 +32,8 @@ const std::array kRoutes = {
     Route{"DELETE", "/api/runs/{id}", A::delete_run, R::run, deleteRun, "delete a run (a running run is stopped first)"},
     Route{"PATCH", "/api/runs/{id}/params", A::control_run, R::run, patchRunParams, "change gains while the run runs"},
     Route{"POST", "/api/runs/{id}/stop", A::control_run, R::run, postRunStop, "stop a run"},
+    Route{"POST", "/api/runs/{id}/store", A::control_run, R::run, postRunStore,
+          "store again a run whose storing failed (disk full); its samples wait in memory"},
     Route{"POST", "/api/runs/{id}/conditions", A::read_run, R::run, postRunConditions,
           "stability conditions over the run's current gains"},
     Route{"GET", "/api/runs/{id}/series", A::read_run, R::run, getRunSeries, "samples, by channel and time window"},

@@ -19,7 +19,9 @@ json valuesJson(const std::array<double, lab::kMaxDof>& v, int count) {
   return std::vector<double>(v.begin(), v.begin() + std::max(0, count));
 }
 
-std::shared_ptr<const std::string> frameOf(const json& j) { return std::make_shared<const std::string>(j.dump()); }
+std::shared_ptr<const std::string> frameOf(const json& j) {
+  return std::make_shared<const std::string>(dumpJson(j));
+}
 
 }  // namespace
 
@@ -97,9 +99,21 @@ double LiveRun::eventTime(std::size_t i) const {
   return run ? run->event(i).t : meta.events.at(i).value("t", 0.0);
 }
 
+db::RunRecord LiveRun::final() const {
+  db::RunRecord r = final_;
+  if (storeFailed()) {
+    std::lock_guard lock(storeMutex_);
+    r.cause = "the run ended (" + final_.status + ": " + final_.cause + ") but storing it failed: " + storeError_ +
+              "; its samples are kept in memory until labd stops: download them (export.csv) or store again "
+              "(POST /api/runs/" + std::to_string(final_.id) + "/store)";
+    r.status = "failed";
+  }
+  return r;
+}
+
 db::RunRecord LiveRun::snapshot(bool details) const {
   if (ended()) {
-    db::RunRecord r = final_;
+    db::RunRecord r = final();
     if (!details) r.events = json::array();
     return r;
   }
@@ -124,12 +138,29 @@ json LiveRun::currentParams() const {
   return p;
 }
 
+void LiveRun::stop() {
+  if (run) run->requestStop();
+  {
+    std::lock_guard lock(wakeMutex_);
+    wake_ = true;
+  }
+  wakeCv_.notify_all();
+}
+
+bool MemoryBudget::tryReserve(std::size_t bytes) {
+  std::size_t used = used_.load();
+  do {
+    if (used + bytes > limit_) return false;
+  } while (!used_.compare_exchange_weak(used, used + bytes));
+  return true;
+}
+
 void LiveRun::join() {
   std::lock_guard lock(threadMutex_);
   if (thread_.joinable()) thread_.join();
 }
 
-RunManager::RunManager(db::Database& db, Limits limits) : db_(db), limits_(limits) {
+RunManager::RunManager(db::Database& db, Limits limits) : db_(db), limits_(limits), memory_(limits.memoryBudget) {
   writer_ = std::thread([this] { writerLoop(); });
   streamer_ = std::thread([this] { streamerLoop(); });
 }
@@ -138,10 +169,23 @@ RunManager::~RunManager() { shutdown(); }
 
 std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRecord meta, RunHooks hooks) {
   if (stopping_) throw ApiError(503, "conflict", "labd is shutting down; no new runs are accepted");
-  if (activeCount() >= limits_.maxActiveRuns)
-    throw ApiError(409, "conflict",
-                   "too many runs at once: " + std::to_string(limits_.maxActiveRuns) +
-                       " are running; stop one or wait (allowed: at most " + std::to_string(limits_.maxActiveRuns) + ")");
+  // A run that could not be stored is not started.
+  if (auto problem = storageProblem()) throw ApiError(503, "storage_error", *problem);
+  // The cap is taken atomically: concurrent starts cannot pass it.
+  int active = active_.load();
+  do {
+    if (active >= limits_.maxActiveRuns)
+      throw ApiError(409, "conflict",
+                     "too many runs at once: " + std::to_string(limits_.maxActiveRuns) +
+                         " are running; stop one or wait (allowed: at most " + std::to_string(limits_.maxActiveRuns) + ")");
+  } while (!active_.compare_exchange_weak(active, active + 1));
+  struct Slot {
+    std::atomic<int>& n;
+    bool keep = false;
+    ~Slot() {
+      if (!keep) n.fetch_sub(1);
+    }
+  } slot{active_};
   const auto channels = lab::channelLayout(experiment);
   const double Ts = experiment.plant->controlPeriod();
   const double rows = std::round(experiment.duration / Ts) + 1;
@@ -153,6 +197,19 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
                        " s would record " + std::to_string(static_cast<long long>(bytes / (1 << 20))) +
                        " MiB; allowed: duration ≤ " + std::to_string(static_cast<long long>(maxDuration)) + " s");
   }
+  // What the run will hold at its end comes out of the memory budget now, so
+  // that memory cannot be oversubscribed by runs that grow later.
+  if (!memory_.tryReserve(static_cast<std::size_t>(bytes))) {
+    const std::size_t freeBytes = memory_.limit() - std::min(memory_.limit(), memory_.used());
+    const double maxDuration = static_cast<double>(freeBytes) / (static_cast<double>(channels.size()) * 8.0) * Ts;
+    throw ApiError(503, "busy",
+                   "labd's memory for samples is in use: this run needs " +
+                       std::to_string(static_cast<long long>(bytes / (1 << 20))) + " MiB, " +
+                       std::to_string(freeBytes >> 20) + " of " + std::to_string(memory_.limit() >> 20) +
+                       " MiB are free; retry when a run has ended, or ask for at most " +
+                       std::to_string(static_cast<long long>(std::max(0.0, maxDuration))) + " s");
+  }
+  Reservation reservation(&memory_, static_cast<std::size_t>(bytes));
 
   auto r = std::make_shared<LiveRun>();
   for (const auto& p : experiment.controller->info().params) r->paramNames.push_back(p.name);
@@ -184,6 +241,8 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
   }
   r->onClients_ = std::move(hooks.clients);
   r->meta = std::move(meta);
+  r->memory_ = std::move(reservation);
+  slot.keep = true;
   {
     std::lock_guard lock(mutex_);
     runs_[r->meta.id] = r;
@@ -197,10 +256,14 @@ void RunManager::runThread(std::shared_ptr<LiveRun> r) {
   if (r->meta.mode == "fast") {
     long long k = 0;
     while (run.step())
-      if (++k % 4096 == 0) std::this_thread::yield();
+      if (++k % 1024 == 0) {
+        run.reserveAhead();
+        if (k % 4096 == 0) std::this_thread::yield();
+      }
   } else {
     // Realtime: every step whose time has come on the wall clock × speed, then
-    // sleep until the next one is due (at least 1 ms between wake-ups).
+    // sleep until the next one is due (at least 1 ms between wake-ups). A stop
+    // wakes the sleep at once, however slow the speed.
     const double Ts = r->meta.Ts, speed = r->meta.speed;
     const auto t0 = Clock::now();
     long long k = 0;
@@ -213,16 +276,26 @@ void RunManager::runThread(std::shared_ptr<LiveRun> r) {
         ++k;
       }
       if (!alive) break;
-      const auto due = t0 + std::chrono::duration_cast<Clock::duration>(
-                                std::chrono::duration<double>(static_cast<double>(k) * Ts / speed));
+      run.reserveAhead();
+      // Due time in seconds of wall clock, capped so that the conversion cannot overflow.
+      const double dueSeconds = std::min(static_cast<double>(k) * Ts / speed, 1e9);
+      const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(dueSeconds));
       wake = std::max(due, wake + std::chrono::milliseconds(1));
-      // Do not oversleep a stop request on very slow speeds.
-      std::this_thread::sleep_until(std::min(wake, Clock::now() + std::chrono::milliseconds(50)));
+      std::unique_lock lock(r->wakeMutex_);
+      if (r->wakeCv_.wait_until(lock, wake, [&] { return r->wake_; })) {
+        lock.unlock();
+        alive = run.step();  // sees the stop request and ends the run
+        if (alive) {
+          std::lock_guard again(r->wakeMutex_);
+          r->wake_ = false;
+        }
+      }
     }
   }
   // Give the borrowed plant (the arm) back as soon as the loop has ended.
   if (r->borrowed_) r->borrowed_->release();
   finalize(*r);
+  active_.fetch_sub(1);
   {
     std::lock_guard lock(writeMutex_);
     toStore_.push_back(r);
@@ -247,42 +320,110 @@ void RunManager::finalize(LiveRun& r) {
   r.ended_.store(true, std::memory_order_release);
 }
 
+// The writer thread does every write of the runs' data, in order: final
+// stores first, then the incremental flushes of running runs (about every
+// second), then checkpoints when idle. One thread because SQLite has one
+// writer at a time anyway; none of this runs on a run or an I/O thread.
 void RunManager::writerLoop() {
+  auto nextFlush = Clock::now() + limits_.flushInterval;
+  auto nextTruncate = Clock::now() + limits_.truncateInterval;
   bool checkpointDue = false;
   for (;;) {
     std::shared_ptr<LiveRun> r;
     {
       std::unique_lock lock(writeMutex_);
-      if (toStore_.empty() && checkpointDue) {
+      writeCv_.wait_until(lock, std::min(nextFlush, nextTruncate), [&] { return writerStop_ || !toStore_.empty(); });
+      if (!toStore_.empty()) {
+        r = toStore_.front();
+        toStore_.pop_front();
+      } else if (writerStop_) {
         lock.unlock();
-        try {
-          db_.checkpoint();
-        } catch (const std::exception& e) {
-          std::cerr << "labd: checkpoint failed: " << e.what() << "\n";
-        }
-        checkpointDue = false;
-        lock.lock();
-      }
-      writeCv_.wait(lock, [&] { return writerStop_ || !toStore_.empty(); });
-      if (toStore_.empty()) {
-        lock.unlock();
-        db_.checkpoint();
+        db_.checkpoint(true);
         return;
       }
-      r = toStore_.front();
-      toStore_.pop_front();
     }
-    try {
-      if (r->deleteRequested()) db_.deleteRun(r->meta.id);
-      else db_.storeRun(r->final(), r->recorder(), static_cast<std::size_t>(r->final().rows));
-      // Deleted while being stored.
-      if (r->deleteRequested()) db_.deleteRun(r->meta.id);
-    } catch (const std::exception& e) {
-      std::cerr << "labd: storing run " << r->meta.id << " failed: " << e.what() << "\n";
+    if (r) {
+      store(*r);
+      checkpointDue = true;
+      continue;
     }
-    checkpointDue = true;
-    r->stored_.store(true, std::memory_order_release);
+    const auto now = Clock::now();
+    if (now >= nextFlush) {
+      flushRunning();
+      nextFlush = now + limits_.flushInterval;
+    }
+    if (checkpointDue) {
+      // Passive: copies the WAL into the file without blocking readers.
+      db_.checkpoint(false);
+      checkpointDue = false;
+    }
+    if (now >= nextTruncate) {
+      db_.checkpoint(true);  // empties the WAL file so that it cannot grow without end
+      nextTruncate = now + limits_.truncateInterval;
+    }
   }
+}
+
+void RunManager::store(LiveRun& r) {
+  try {
+    if (r.deleteRequested()) {
+      db_.deleteRun(r.meta.id);
+    } else {
+      db_.storeRun(r.final_, r.recorder(), static_cast<std::size_t>(r.final_.rows), r.flushed_);
+      r.flushed_ = static_cast<std::size_t>(r.final_.rows);
+    }
+    // Deleted while being stored.
+    if (r.deleteRequested()) db_.deleteRun(r.meta.id);
+    r.storeFailed_.store(false, std::memory_order_release);
+    r.stored_.store(true, std::memory_order_release);
+  } catch (const std::exception& e) {
+    std::cerr << "labd: storing run " << r.meta.id << " failed: " << e.what()
+              << " (its samples are kept in memory)" << std::endl;
+    {
+      std::lock_guard lock(r.storeMutex_);
+      r.storeError_ = e.what();
+    }
+    r.storeFailed_.store(true, std::memory_order_release);
+  }
+}
+
+void RunManager::flushRunning() {
+  for (auto& r : live()) {
+    if (r->ended() || r->deleteRequested() || !r->run) continue;
+    const std::size_t rows = r->recorder().published();
+    if (rows <= r->flushed_) continue;
+    try {
+      const db::RunRecord progress = r->snapshot(true);
+      db_.flushRun(progress, r->recorder(), r->flushed_, rows);
+      r->flushed_ = rows;
+    } catch (const std::exception& e) {
+      const auto now = Clock::now();
+      if (now - r->flushErrorLogged_ > std::chrono::seconds(10)) {
+        std::cerr << "labd: flushing run " << r->meta.id << " failed: " << e.what()
+                  << " (the run goes on in memory)" << std::endl;
+        r->flushErrorLogged_ = now;
+      }
+    }
+  }
+}
+
+std::optional<std::string> RunManager::storageProblem() {
+  if (auto p = db_.fileProblem()) return p;
+  if (const auto free = db_.freeBytes(); free && *free < limits_.minFreeDisk)
+    return "the disk of the database has " + std::to_string(*free >> 20) + " MiB free, below the " +
+           std::to_string(limits_.minFreeDisk >> 20) + " MiB labd keeps for storing runs; free some space";
+  return std::nullopt;
+}
+
+bool RunManager::retryStore(long long id) {
+  auto r = find(id);
+  if (!r || !r->storeFailed()) return false;
+  {
+    std::lock_guard lock(writeMutex_);
+    toStore_.push_back(r);
+  }
+  writeCv_.notify_one();
+  return true;
 }
 
 std::shared_ptr<LiveRun> RunManager::find(long long id) {
@@ -298,24 +439,23 @@ std::vector<std::shared_ptr<LiveRun>> RunManager::live() {
   return out;
 }
 
-int RunManager::activeCount() {
-  std::lock_guard lock(mutex_);
-  int n = 0;
-  for (auto& [id, r] : runs_) n += r->ended() ? 0 : 1;
-  return n;
-}
+int RunManager::activeCount() { return active_.load(); }
 
 bool RunManager::requestStop(long long id) {
   auto r = find(id);
   if (!r) return false;
-  r->run->requestStop();
+  r->stop();
   return true;
 }
 
 bool RunManager::remove(long long id) {
+  {
+    std::lock_guard lock(seriesMutex_);
+    series_.erase(id);
+  }
   if (auto r = find(id)) {
     r->deleteRequested_.store(true, std::memory_order_release);
-    r->run->requestStop();
+    r->stop();
     // Ended and already stored: the writer will not see it again.
     if (r->stored()) db_.deleteRun(id);
     return true;
@@ -334,11 +474,11 @@ bool RunManager::subscribe(long long id, std::shared_ptr<Subscriber> sub) {
       return true;
     }
   }
-  // A stored run: replay it through the same streaming path.
+  // A stored run: replay it through the same streaming path, over the shared series.
   auto rec = db_.getRun(id, true);
   if (!rec) return false;
   auto r = std::make_shared<LiveRun>();
-  r->storedSeries = db_.loadSeries(id);
+  r->storedSeries = storedSeries(id);
   if (!r->storedSeries) return false;
   r->meta = *rec;
   r->final_ = *rec;
@@ -350,6 +490,58 @@ bool RunManager::subscribe(long long id, std::shared_ptr<Subscriber> sub) {
   return true;
 }
 
+std::shared_ptr<const lab::Recorder> RunManager::storedSeries(long long id) {
+  std::promise<std::shared_ptr<const lab::Recorder>> promise;
+  std::shared_future<std::shared_ptr<const lab::Recorder>> future;
+  bool loader = false;
+  {
+    std::lock_guard lock(seriesMutex_);
+    if (auto it = series_.find(id); it != series_.end())
+      if (auto sp = it->second.lock()) return sp;
+    if (auto it = loading_.find(id); it != loading_.end()) {
+      future = it->second;
+    } else {
+      future = promise.get_future().share();
+      loading_[id] = future;
+      loader = true;
+    }
+  }
+  if (!loader) return future.get();  // another reader is loading it: share its copy
+  std::shared_ptr<const lab::Recorder> out;
+  try {
+    const auto run = db_.getRun(id, false);
+    if (run) {
+      const auto bytes = static_cast<std::size_t>(std::max(0LL, run->rows)) *
+                         std::max<std::size_t>(run->channels.size(), 1) * sizeof(double);
+      if (!memory_.tryReserve(bytes))
+        throw ApiError(503, "busy",
+                       "labd's memory for samples is in use (" + std::to_string(memory_.used() >> 20) + " of " +
+                           std::to_string(memory_.limit() >> 20) + " MiB); run " + std::to_string(id) + " needs " +
+                           std::to_string(bytes >> 20) + " MiB; retry in a moment");
+      Reservation reservation(&memory_, bytes);
+      std::unique_ptr<lab::Recorder> loaded = db_.loadSeries(id);
+      if (loaded) {
+        // The budget is given back when the last reader lets go.
+        auto holder = std::make_shared<Reservation>(std::move(reservation));
+        out = std::shared_ptr<const lab::Recorder>(loaded.release(), [holder](const lab::Recorder* p) {
+          delete p;
+          holder->reset();
+        });
+      }
+    }
+    promise.set_value(out);
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+  }
+  {
+    std::lock_guard lock(seriesMutex_);
+    loading_.erase(id);
+    if (out) series_[id] = out;
+    std::erase_if(series_, [](const auto& kv) { return kv.second.expired(); });
+  }
+  return future.get();
+}
+
 void RunManager::sendHeader(LiveRun& r, StreamCursor& c) {
   const db::RunRecord snap = r.snapshot(false);
   json h = {{"type", "header"},
@@ -358,8 +550,7 @@ void RunManager::sendHeader(LiveRun& r, StreamCursor& c) {
             {"joints", r.meta.joints},
             {"params", r.meta.params},
             {"Ts", r.meta.Ts}};
-  c.sub->pending.fetch_add(1);
-  c.sub->send(frameOf(h));
+  c.sub->queue(frameOf(h));
   c.headerSent = true;
 }
 
@@ -369,8 +560,10 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
     for (auto& c : r.newSubs_) r.cursors_.push_back(std::move(c));
     r.newSubs_.clear();
   }
-  // Ended first, then the count: once ended, the count is final.
-  const bool ended = r.ended();
+  // Ended first, then the count: once ended, the count is final. The end is
+  // told once it is settled — stored, or known not to be — so that clients
+  // never hear "completed" for a run that was then lost.
+  const bool ended = r.ended() && r.settled();
   // Tell the run when its last client has gone and when one is back.
   std::erase_if(r.cursors_, [](const StreamCursor& c) { return c.sub->gone(); });
   const bool connected = !r.cursors_.empty();
@@ -378,13 +571,13 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
   r.hadClients_ = connected;
   const lab::Recorder& rec = r.recorder();
   const std::size_t published = rec.published();
-  const std::size_t events = ended ? r.final().events.size() : r.eventCount();
+  const std::size_t events = ended ? r.final_.events.size() : r.eventCount();
   while (r.eventFrames_.size() < events) {
     const std::size_t i = r.eventFrames_.size();
-    r.eventFrames_.push_back(frameOf({{"type", "event"}, {"event", ended ? r.final().events.at(i) : r.eventJson(i)}}));
+    r.eventFrames_.push_back(frameOf({{"type", "event"}, {"event", ended ? r.final_.events.at(i) : r.eventJson(i)}}));
   }
   if (ended && !r.statusFrame_) {
-    const auto& f = r.final();
+    const auto f = r.final();
     r.statusFrame_ = frameOf({{"type", "status"}, {"status", f.status}, {"t", f.tEnd}, {"cause", f.cause}});
     r.metricsFrame_ = frameOf({{"type", "metrics"}, {"metrics", f.metrics}});
   }
@@ -416,22 +609,27 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
       it = r.cursors_.erase(it);
       continue;
     }
-    auto push = [&](std::shared_ptr<const std::string> f) {
-      c.sub->pending.fetch_add(1);
-      c.sub->send(std::move(f));
-    };
+    auto push = [&](std::shared_ptr<const std::string> f) { c.sub->queue(std::move(f)); };
     if (!c.headerSent) sendHeader(r, c);
     int room = limits_.queueFrames - c.sub->pending.load();
-    if (room <= 0 && c.row < published) {
+    // Lag is measured in bytes handed over and not yet written, as well as in frames.
+    auto full = [&] { return room <= 0 || c.sub->pendingBytes.load() >= limits_.queueBytes; };
+    if (full() && c.row < published) {
       c.lagging = true;
       ++it;
       continue;
     }
     if (c.row < published) {
       if (c.lagging) {
-        // One decimated frame over everything missed.
+        // One decimated frame over everything missed, no bigger than the client
+        // takes in about a quarter of a second at its measured pace.
         const std::size_t n = published - c.row;
-        const std::size_t stride = (n + limits_.decimatedRows - 1) / limits_.decimatedRows;
+        const double rowBytes = 12.0 * static_cast<double>(rec.channelCount()) + 4;
+        const double pace = c.sub->bytesPerSecond();
+        const std::size_t rowsAllowed =
+            pace > 0 ? std::clamp<std::size_t>(static_cast<std::size_t>(pace * 0.25 / rowBytes), 16, limits_.decimatedRows)
+                     : limits_.decimatedRows;
+        const std::size_t stride = (n + rowsAllowed - 1) / rowsAllowed;
         push(std::make_shared<const std::string>(samplesFrame(rec, c.row, published, stride, stride > 1)));
         // The next frame starts right after the last row sent.
         const std::size_t count = (n + stride - 1) / stride;
@@ -440,14 +638,14 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
         --room;
       } else if (c.row == r.sharedFrom_) {
         for (const auto& [end, frame] : sharedFrames()) {
-          if (room <= 0) break;
+          if (full()) break;
           push(frame);
           c.row = end;
           --room;
         }
       } else {
         // Catching up (late joiner): the backlog in full-resolution chunks.
-        while (room > 0 && c.row < published) {
+        while (!full() && c.row < published) {
           const std::size_t b = std::min(published, c.row + limits_.frameRows);
           push(std::make_shared<const std::string>(samplesFrame(rec, c.row, b, 1, false)));
           c.row = b;
@@ -519,7 +717,7 @@ void RunManager::streamerLoop() {
 void RunManager::shutdown() {
   if (stopping_.exchange(true)) return;
   std::vector<std::shared_ptr<LiveRun>> runs = live();
-  for (auto& r : runs) r->run->requestStop();
+  for (auto& r : runs) r->stop();
   for (auto& r : runs) r->join();
   {
     std::lock_guard lock(writeMutex_);

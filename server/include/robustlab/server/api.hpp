@@ -7,6 +7,7 @@
 #include "robustlab/db/database.hpp"
 #include "robustlab/lab/scenario.hpp"
 #include "robustlab/server/http_types.hpp"
+#include "robustlab/server/request_policy.hpp"
 #include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
 
@@ -43,11 +44,18 @@ class Api {
 
   Response handle(const Request& request) noexcept;
 
+  // Whether the request's route answers on the I/O thread (Exec::io).
+  bool answersInline(const Request& request) const;
+
   // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
   std::optional<long long> streamTarget(const std::string& target);
 
   // Replaces the guard (default: everything allowed, the single-user mode).
   void setGuard(Guard guard) { guard_ = std::move(guard); }
+  // The cross-site checks run on every request before routing (request_policy.hpp);
+  // the transport sets them once it listens.
+  void setPolicy(RequestPolicy policy) { policy_ = std::move(policy); }
+  const RequestPolicy& policy() const { return policy_; }
   ApiServices& services() { return s_; }
 
  private:
@@ -55,6 +63,7 @@ class Api {
 
   ApiServices s_;
   Guard guard_;
+  RequestPolicy policy_;
 };
 
 Response errorResponse(int status, const std::string& code, const std::string& detail,

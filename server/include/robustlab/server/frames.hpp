@@ -17,6 +17,9 @@ std::string samplesFrame(const lab::Recorder& rec, std::size_t first, std::size_
 // Appends the shortest round-trip form of v (or null when not finite).
 void appendNumber(std::string& out, double v);
 
+// Compact JSON text; strings that are not valid UTF-8 get U+FFFD, never an exception.
+std::string dumpJson(const nlohmann::json& j);
+
 nlohmann::json channelsJson(const std::vector<lab::Channel>& channels);
 
 }  // namespace rl::server

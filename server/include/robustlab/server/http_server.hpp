@@ -17,13 +17,23 @@ namespace rl::server {
 struct ServerOptions {
   std::string bind = "127.0.0.1";
   unsigned short port = 8080;  // 0: any free port (see HttpServer::port())
-  // Origins allowed to open WebSockets besides the server's own (http://<Host>);
-  // "*" allows any. Requests without an Origin header (non-browser clients) are allowed.
+  // Origins allowed to send state-changing requests and open WebSockets besides
+  // the server's own (http://<Host>); "*" allows any. Requests without an
+  // Origin header (non-browser clients) are allowed (request_policy.hpp).
   std::vector<std::string> allowedOrigins;
+  // Host names (besides localhost names and this server's addresses) that
+  // reach labd, e.g. through DNS or a reverse proxy: "name" or "name:port".
+  std::vector<std::string> allowedHosts;
   std::size_t headerLimit = 8 * 1024;
   std::size_t bodyLimit = 64 * 1024;
   std::chrono::seconds idleTimeout{30};
-  int threads = 2;
+  int threads = 2;         // I/O threads: parse and write only
+  int workers = 3;         // worker threads: handlers that read the database, files, exports
+  std::size_t workerQueue = 64;  // requests waiting for a worker before 503 busy
+  // Open connections at most (HTTP and WebSocket); 0: the file-descriptor limit
+  // less a reserve for the database, the arm and the runs.
+  std::size_t maxConnections = 0;
+  std::size_t wsSendBuffer = 64 * 1024;  // SO_SNDBUF of WebSocket sockets (bytes; 0: the system's)
 };
 
 class HttpServer {
@@ -34,6 +44,10 @@ class HttpServer {
   // Binds and listens; throws std::runtime_error when the address is unusable.
   void listen();
   unsigned short port() const;
+  // "http://127.0.0.1:8080/", "http://[::]:8080/" (IPv6 in brackets).
+  std::string url() const;
+  // The connection cap in force (after listen()).
+  std::size_t maxConnections() const;
   // Serves until SIGINT / SIGTERM (or stop()); then stops the runs, stores them
   // and returns.
   void run();

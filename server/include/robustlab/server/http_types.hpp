@@ -1,6 +1,7 @@
 // A request and a response as the API sees them, independent of the transport.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -32,6 +33,12 @@ struct Response {
   std::string contentType = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  // A body produced in pieces (exports of long runs): called again and again on
+  // a worker thread, it returns the next piece, or nullopt at the end. The
+  // transport sends them as they come (chunked transfer encoding) and asks for
+  // the next one only once the previous one is written, so memory stays
+  // bounded. When set, `body` is ignored. May throw: the transfer is then cut.
+  std::function<std::optional<std::string>()> stream;
 };
 
 using Query = std::map<std::string, std::string>;

@@ -42,6 +42,12 @@ using Handler = Response (*)(ApiServices&, RouteContext&);
 // What a route's {id} names, so that the guard can check ownership.
 enum class Resource { none, run };
 
+// Where the handler runs: on a worker (the default: anything that may read the
+// database or files, or take long) or on the I/O thread itself (cheap answers
+// that never block, such as the health check, which must answer while the
+// workers are busy).
+enum class Exec { worker, io };
+
 struct Route {
   std::string_view method;   // "GET", "POST", "PATCH", "DELETE"
   std::string_view pattern;  // "/api/runs/{id}/params"; a last segment "{*path}" takes the rest
@@ -49,6 +55,7 @@ struct Route {
   Resource resource;
   Handler handler;
   std::string_view doc;      // one line for docs/api.md
+  Exec exec = Exec::worker;
 };
 
 std::span<const Route> routes();

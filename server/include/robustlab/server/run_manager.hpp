@@ -21,15 +21,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace rl::server {
@@ -43,8 +48,33 @@ class Subscriber {
   // Closes the socket once the queued frames are written.
   virtual void finish() = 0;
   virtual bool gone() const = 0;
-  // Frames handed over and not yet written; the streamer keeps it bounded.
+
+  // The streamer's side: counts the frame as pending, then send()s it.
+  void queue(std::shared_ptr<const std::string> frame) {
+    pending.fetch_add(1);
+    pendingBytes.fetch_add(frame->size());
+    send(std::move(frame));
+  }
+  // The session's side: a frame of `bytes` was written (or dropped).
+  void written(std::size_t bytes) {
+    pending.fetch_sub(1);
+    pendingBytes.fetch_sub(bytes);
+  }
+  // The session's side: `bytes` took `took` to write — the client's pace.
+  void measured(std::size_t bytes, std::chrono::steady_clock::duration took) {
+    const double s = std::max(1e-4, std::chrono::duration<double>(took).count());
+    const double now = static_cast<double>(bytes) / s, old = rate_.load();
+    rate_.store(old == 0 ? now : 0.7 * old + 0.3 * now);
+  }
+  // The measured pace in bytes per second (0 until a frame was written).
+  double bytesPerSecond() const { return rate_.load(); }
+
+  // Frames and bytes handed over and not yet written; the streamer keeps them bounded.
   std::atomic<int> pending{0};
+  std::atomic<std::size_t> pendingBytes{0};
+
+ private:
+  std::atomic<double> rate_{0};
 };
 
 // The streamer's view of one subscriber.
@@ -98,13 +128,54 @@ struct RunHooks {
   std::function<void(bool connected)> clients;
 };
 
+// Bytes of samples held in memory — live runs (what they will hold at their
+// end), replays and stored runs being read — and the budget they may not pass.
+class MemoryBudget {
+ public:
+  explicit MemoryBudget(std::size_t limit) : limit_(limit) {}
+  // Takes `bytes` unless that would pass the limit.
+  bool tryReserve(std::size_t bytes);
+  void release(std::size_t bytes) { used_.fetch_sub(bytes); }
+  std::size_t used() const { return used_.load(); }
+  std::size_t limit() const { return limit_; }
+
+ private:
+  std::size_t limit_;
+  std::atomic<std::size_t> used_{0};
+};
+
+// A share of the budget, given back when destroyed.
+class Reservation {
+ public:
+  Reservation() = default;
+  Reservation(MemoryBudget* budget, std::size_t bytes) : budget_(budget), bytes_(bytes) {}
+  Reservation(Reservation&& o) noexcept : budget_(std::exchange(o.budget_, nullptr)), bytes_(o.bytes_) {}
+  Reservation& operator=(Reservation&& o) noexcept {
+    if (this != &o) {
+      reset();
+      budget_ = std::exchange(o.budget_, nullptr);
+      bytes_ = o.bytes_;
+    }
+    return *this;
+  }
+  ~Reservation() { reset(); }
+  void reset() {
+    if (budget_) budget_->release(bytes_);
+    budget_ = nullptr;
+  }
+
+ private:
+  MemoryBudget* budget_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
 // A run in memory: running, or ended and not yet stored, or a stored run being
 // replayed to a WebSocket client.
 class LiveRun {
  public:
   db::RunRecord meta;                            // fixed at start (id, names, mode, params, channels…)
   std::unique_ptr<lab::Run> run;                 // live runs
-  std::unique_ptr<lab::Recorder> storedSeries;   // replays
+  std::shared_ptr<const lab::Recorder> storedSeries;  // replays (shared with other readers)
   std::vector<std::string> paramNames;           // the controller's parameter names by index
 
   const lab::Recorder& recorder() const { return run ? run->recorder() : *storedSeries; }
@@ -115,8 +186,15 @@ class LiveRun {
   // Set by the run thread once the run has ended and its metrics are known;
   // `final` is complete when ended() is true.
   bool ended() const { return ended_.load(std::memory_order_acquire); }
-  const db::RunRecord& final() const { return final_; }
+  // The end as the run reached it — or, when storing it failed, status
+  // "failed" with the cause (the samples stay in memory, see storeFailed()).
+  db::RunRecord final() const;
   bool stored() const { return stored_.load(std::memory_order_acquire); }
+  // Storing the ended run failed (disk full, database gone): it stays in
+  // memory for download and for a retry (RunManager::retryStore).
+  bool storeFailed() const { return storeFailed_.load(std::memory_order_acquire); }
+  // Stored, or its storing failed: the outcome the clients are told.
+  bool settled() const { return stored() || storeFailed(); }
   bool deleteRequested() const { return deleteRequested_.load(std::memory_order_acquire); }
 
   // A snapshot in the stored form (status, time reached, events so far…).
@@ -124,10 +202,22 @@ class LiveRun {
   // The gains now: the starting ones with the events applied.
   nlohmann::json currentParams() const;
 
+  // Asks the loop to stop and wakes its pacing wait (any thread).
+  void stop();
+
  private:
   friend class RunManager;
+  std::mutex wakeMutex_;
+  std::condition_variable wakeCv_;
+  bool wake_ = false;
+  Reservation memory_;   // the run's samples, from the memory budget
   db::RunRecord final_;
-  std::atomic<bool> ended_{false}, stored_{false}, deleteRequested_{false};
+  std::atomic<bool> ended_{false}, stored_{false}, deleteRequested_{false}, storeFailed_{false};
+  mutable std::mutex storeMutex_;  // storeError_
+  std::string storeError_;
+  // Writer-owned: rows flushed to the database so far (incremental flushing).
+  std::size_t flushed_ = 0;
+  std::chrono::steady_clock::time_point flushErrorLogged_{};
   BorrowedPlant* borrowed_ = nullptr;  // owned by run->experiment(); released when the loop ends
   std::function<void(bool)> onClients_;
   std::mutex threadMutex_;  // joins from the streamer and from shutdown()
@@ -150,10 +240,22 @@ class LiveRun {
 struct Limits {
   int maxActiveRuns = 16;
   std::size_t maxRunBytes = std::size_t{512} << 20;  // samples of one run
+  // Samples held in memory at once: live runs (at their full duration), replays
+  // and stored runs being read. Past it, new runs and replays get 503 busy.
+  std::size_t memoryBudget = std::size_t{1} << 30;
   int queueFrames = 32;                               // per subscriber
+  // Bytes handed to a subscriber and not yet written before it counts as lagging.
+  std::size_t queueBytes = 128 * 1024;
   std::size_t frameRows = 2048;                       // rows per full-resolution frame
   std::size_t decimatedRows = 256;                    // rows per decimated frame
   double framesPerSecond = 60;
+  // A running run's samples are written to the database this often, so a
+  // crash or kill -9 loses at most about this much of it.
+  std::chrono::milliseconds flushInterval{1000};
+  // New runs are refused while the database's disk has less free than this.
+  unsigned long long minFreeDisk = 256ull << 20;
+  // The WAL is emptied (checkpoint TRUNCATE) this often when nothing is stored.
+  std::chrono::milliseconds truncateInterval{30000};
 };
 
 class RunManager {
@@ -173,8 +275,24 @@ class RunManager {
   bool requestStop(long long id);
   bool remove(long long id);
 
-  // Subscribes to a live run, or replays a stored one. False if there is no such run.
+  // Subscribes to a live run, or replays a stored one. False if there is no such
+  // run; throws ApiError 503 past the memory budget, DbError on a damaged database.
   bool subscribe(long long id, std::shared_ptr<Subscriber> sub);
+
+  // A stored run's samples, loaded once and shared by every reader while any
+  // holds them; nullptr if there is no such run. Throws ApiError 503 when the
+  // memory budget does not allow loading it.
+  std::shared_ptr<const lab::Recorder> storedSeries(long long id);
+
+  const MemoryBudget& memory() const { return memory_; }
+
+  // Why runs could not be stored now (the database file deleted or replaced,
+  // the disk nearly full), or nullopt.
+  std::optional<std::string> storageProblem();
+
+  // Queues a run whose storing failed for storing again; false if there is no
+  // such run in memory or it is not in that state.
+  bool retryStore(long long id);
 
   // Stops every run, stores them, flushes the streams and joins the threads.
   void shutdown();
@@ -186,12 +304,19 @@ class RunManager {
   void runThread(std::shared_ptr<LiveRun> r);
   void finalize(LiveRun& r);
   void writerLoop();
+  void store(LiveRun& r);
+  void flushRunning();
   void streamerLoop();
   void streamTick(LiveRun& r, bool progressTick);
   void sendHeader(LiveRun& r, StreamCursor& c);
 
   db::Database& db_;
   Limits limits_;
+  MemoryBudget memory_;
+  std::atomic<int> active_{0};  // runs whose loop has not ended (the cap is taken atomically)
+  std::mutex seriesMutex_;      // series_, loading_
+  std::map<long long, std::weak_ptr<const lab::Recorder>> series_;
+  std::map<long long, std::shared_future<std::shared_ptr<const lab::Recorder>>> loading_;
   std::mutex mutex_;  // runs_, replays_
   std::map<long long, std::shared_ptr<LiveRun>> runs_;
   std::vector<std::shared_ptr<LiveRun>> replays_;
