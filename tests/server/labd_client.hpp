@@ -15,7 +15,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -33,7 +35,16 @@ using nlohmann::json;
 // labd started with --port 0 and the given database; killed at destruction.
 class Labd {
  public:
-  explicit Labd(const std::filesystem::path& db, std::vector<std::string> extra = {}) {
+  // The labd under test: LABD_UNDER_TEST overrides the built one (to show that
+  // a regression test fails on an older labd).
+  static std::string labdPath() {
+    const char* env = std::getenv("LABD_UNDER_TEST");
+    return env && *env ? env : LABD_PATH;
+  }
+  // `beforeExec` runs in the child just before exec (resource limits, signals).
+  explicit Labd(const std::filesystem::path& db, std::vector<std::string> extra = {},
+                std::function<void()> beforeExec = {})
+      : beforeExec_(std::move(beforeExec)) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe failed");
     pid_ = fork();
@@ -42,12 +53,13 @@ class Labd {
       dup2(out[1], STDOUT_FILENO);
       close(out[0]);
       close(out[1]);
-      std::vector<std::string> args = {LABD_PATH, "--port", "0", "--db", db.string(), "--threads", "2"};
+      if (beforeExec_) beforeExec_();
+      std::vector<std::string> args = {labdPath(), "--port", "0", "--db", db.string(), "--threads", "2"};
       for (auto& a : extra) args.push_back(a);
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
-      execv(LABD_PATH, argv.data());
+      execv(args[0].c_str(), argv.data());
       _exit(127);
     }
     close(out[1]);
@@ -90,6 +102,7 @@ class Labd {
   }
 
  private:
+  std::function<void()> beforeExec_;
   pid_t pid_ = -1;
   FILE* out_ = nullptr;
   unsigned short port_ = 0;

@@ -439,8 +439,8 @@ TEST(LabdStorage, KillNineDuringARun) {
   EXPECT_EQ(a["status"], "completed");
   EXPECT_EQ(fullSeries(d.port(), done)["total"], 10001);
   const json b = get(d.port(), "/api/runs/" + std::to_string(running)).j();
-  EXPECT_EQ(b["status"], "aborted");
-  EXPECT_EQ(get(d.port(), "/api/runs?status=aborted").j()["total"], 1);
+  EXPECT_EQ(b["status"], "interrupted");  // with its flushed samples: test_labd_hardening.cpp
+  EXPECT_EQ(get(d.port(), "/api/runs?status=interrupted").j()["total"], 1);
 }
 
 // A deterministic corpus of malformed requests: every answer is a 4xx or a closed connection.
