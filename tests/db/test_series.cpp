@@ -170,7 +170,7 @@ TEST(SeriesStore, MigrationConvertsRawChunks) {
         s.bindBlob(4, col.data(), col.size() * 8);
         s.run();
       }
-      rl::db::exec(h, "DELETE FROM schema_migrations WHERE name='0003-series-compressed'");
+      rl::db::exec(h, "DELETE FROM schema_migrations WHERE name='0005-series-compressed'");
     });
   }
   Database db(path);
