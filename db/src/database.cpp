@@ -174,7 +174,7 @@ void Database::flushRun(const RunRecord& r, const lab::Recorder& rec, std::size_
   }
   if (sqlite3_changes(writer_) != 1) throw DbError("run " + std::to_string(r.id) + " is not in the database");
   writeEvents(writer_, r);
-  writeSeries(writer_, r.id, rec, from, to);
+  writeSeries(writer_, r.id, rec, from, to, false);
   tx.commit();
 }
 

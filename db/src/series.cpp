@@ -8,6 +8,7 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <initializer_list>
 #include <map>
 
 namespace rl::db {
@@ -76,18 +77,19 @@ void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t
 
 }  // namespace
 
-std::string encodeChunk(std::span<const double> values) {
+std::string encodeChunk(std::span<const double> values, bool bestOf) {
   const std::size_t n = values.size();
   std::vector<std::uint64_t> u(n), w;
   if (n) std::memcpy(u.data(), values.data(), n * 8);
   std::string shuffled, best;
   unsigned char bestT = stored;
   std::string frame(ZSTD_compressBound(n * 8), '\0');
-  for (Transform t : {none, delta, xorPrev, delta2}) {
+  const std::initializer_list<Transform> all = {none, delta, xorPrev, delta2}, quick = {delta};
+  for (Transform t : bestOf ? all : quick) {
     forward(u, t, w);
     shuffle(w, shuffled);
-    const std::size_t size =
-        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
+    const std::size_t size = ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(),
+                                               shuffled.size(), bestOf ? kLevel : 1);
     if (ZSTD_isError(size)) continue;
     if (best.empty() || size < best.size()) {
       best.assign(frame.data(), size);
@@ -135,7 +137,7 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
   if (n) std::memcpy(out.data(), w.data(), n * 8);
 }
 
-void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to) {
+void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to, bool final) {
   to = std::min(to, rec.published());
   if (to <= from) return;
   Stmt s(db, "INSERT OR REPLACE INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,?,?,?,?)");
@@ -144,7 +146,10 @@ void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_
     const std::size_t a = k * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
     for (std::size_t c = 0; c < rec.channelCount(); ++c) {
       for (std::size_t r = a; r < b; ++r) buf[r - a] = rec.at(r, c);
-      const std::string blob = encodeChunk(std::span<const double>(buf.data(), b - a));
+      // A chunk that is full, or the run's last, stays: the best encoding. A partial one
+      // is rewritten by the next flush: a quick one.
+      const bool stays = final || b - a == kSeriesChunkRows;
+      const std::string blob = encodeChunk(std::span<const double>(buf.data(), b - a), stays);
       s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
       s.bind(4, static_cast<long long>(a)).bind(5, static_cast<long long>(b - a)).bindBlob(6, blob.data(), blob.size());
       s.run();
@@ -162,7 +167,8 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     if (c >= layout.size()) throw DbError("run " + std::to_string(id) + ": no channel " + std::to_string(c));
     column[c] = picked.size();
     picked.push_back(layout[c]);
-    list += (list.empty() ? "" : ",") + std::to_string(c);
+    if (!list.empty()) list += ',';
+    list += std::to_string(c);
   }
   auto rec = std::make_unique<lab::Recorder>(std::move(picked), count);
   if (count == 0 || channels.empty()) return rec;

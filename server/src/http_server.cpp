@@ -66,13 +66,13 @@ struct HttpServer::Impl {
       : api(a),
         runs(r),
         opt(std::move(o)),
+        conns(std::make_shared<ConnectionTracker>(opt.maxConnections ? opt.maxConnections : defaultConnectionCap())),
+        pool(opt.workers, opt.workerQueue),
+        ctx{api, runs, opt, pool, conns},
         ioc(std::max(1, opt.threads)),
         acceptor(net::make_strand(ioc)),
         backoffTimer(acceptor.get_executor()),
-        signals(ioc, SIGINT, SIGTERM),
-        pool(opt.workers, opt.workerQueue),
-        conns(opt.maxConnections ? opt.maxConnections : defaultConnectionCap()),
-        ctx{api, runs, opt, pool, conns} {}
+        signals(ioc, SIGINT, SIGTERM) {}
 
   void accept() {
     acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
@@ -81,7 +81,7 @@ struct HttpServer::Impl {
         return backOff(ec);
       }
       backoff = std::chrono::milliseconds(0);
-      if (conns.full() && !conns.evictIdle()) {
+      if (conns->full() && !conns->evictIdle()) {
         refuse(std::move(socket));
       } else {
         try {
@@ -97,11 +97,11 @@ struct HttpServer::Impl {
   // Out of descriptors (EMFILE / ENFILE) or memory: make room by closing an
   // idle connection and wait before accepting again, instead of spinning.
   void backOff(beast::error_code ec) {
-    conns.evictIdle();
+    conns->evictIdle();
     backoff = std::clamp(backoff * 2, std::chrono::milliseconds(10), std::chrono::milliseconds(1000));
     const auto now = std::chrono::steady_clock::now();
     if (now - lastWarning > std::chrono::seconds(10)) {
-      std::cerr << "labd: cannot accept connections (" << ec.message() << "); " << conns.count()
+      std::cerr << "labd: cannot accept connections (" << ec.message() << "); " << conns->count()
                 << " are open; retrying in " << backoff.count() << " ms" << std::endl;
       lastWarning = now;
     }
@@ -144,15 +144,16 @@ struct HttpServer::Impl {
   Api& api;
   RunManager& runs;
   ServerOptions opt;
+  // Before the io_context: the sessions it destroys last still use them.
+  std::shared_ptr<ConnectionTracker> conns;
+  WorkerPool pool;
+  ServerContext ctx;
   net::io_context ioc;
   tcp::acceptor acceptor;
   net::steady_timer backoffTimer;
   std::chrono::milliseconds backoff{0};
   std::chrono::steady_clock::time_point lastWarning{};
   net::signal_set signals;
-  WorkerPool pool;
-  ConnectionTracker conns;
-  ServerContext ctx;
   std::thread shutdownThread;
   std::mutex shutdownMutex;
 };
@@ -195,7 +196,7 @@ std::string HttpServer::url() const {
   return "http://" + host + ":" + std::to_string(port()) + "/";
 }
 
-std::size_t HttpServer::maxConnections() const { return impl_->conns.cap(); }
+std::size_t HttpServer::maxConnections() const { return impl_->conns->cap(); }
 
 void HttpServer::run() {
   impl_->signals.async_wait([this](beast::error_code ec, int) {

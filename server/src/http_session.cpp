@@ -51,14 +51,15 @@ http::response<http::string_body> toBeast(Response r, unsigned version, bool kee
   return res;
 }
 
-HttpSession::HttpSession(tcp::socket&& socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) {}
+HttpSession::HttpSession(tcp::socket&& socket, ServerContext& ctx)
+    : stream_(std::move(socket)), ctx_(ctx), conns_(ctx.conns) {}
 
 HttpSession::~HttpSession() {
-  if (registered_) ctx_.conns.removeHttp(tracked_);
+  if (registered_) conns_->removeHttp(tracked_);
 }
 
 void HttpSession::start() {
-  tracked_ = ctx_.conns.addHttp(shared_from_this());
+  tracked_ = conns_->addHttp(shared_from_this());
   registered_ = true;
   net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::doRead, shared_from_this()));
 }

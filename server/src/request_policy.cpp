@@ -184,11 +184,13 @@ bool hostAllowed(const std::string& text, const RequestPolicy& p) {
     const auto e = parseHost(entry);
     if (e && e->name == h->name && (!e->port || e->port == h->port)) return true;
   }
-  if (h->port && p.port && *h->port != p.port) return false;
+  // Loopback names cannot be rebound by another site: any port (a local proxy
+  // such as the dashboard's dev server forwards its own).
   if (h->name == "localhost" || (h->name.size() > 10 && h->name.ends_with(".localhost"))) return true;
   const auto ip = ipOf(h->name);
   if (!ip || (ip->is_v6() != h->ipv6)) return false;
   if (ip->is_loopback()) return true;
+  if (h->port && p.port && *h->port != p.port) return false;
   const auto bound = ipOf(p.bind);
   if (!bound) return false;
   if (bound->is_unspecified()) return !ip->is_unspecified();

@@ -63,7 +63,8 @@ struct ServerContext {
   RunManager& runs;
   const ServerOptions& opt;
   WorkerPool& pool;
-  ConnectionTracker& conns;
+  // Shared: a WebSocket session held by the run manager may outlive the server.
+  std::shared_ptr<ConnectionTracker> conns;
 };
 
 // The API's request from Beast's, with lower-case header names and the peer.
@@ -105,6 +106,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   ServerContext& ctx_;
+  std::shared_ptr<ConnectionTracker> conns_;
   std::list<std::weak_ptr<HttpSession>>::iterator tracked_;
   bool registered_ = false;
   std::atomic<bool> idle_{false};
@@ -134,6 +136,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
 
   websocket::stream<beast::tcp_stream> ws_;
   ServerContext& ctx_;
+  std::shared_ptr<ConnectionTracker> conns_;
   long long runId_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;

@@ -11,11 +11,11 @@
 namespace rl::server {
 
 WsSession::WsSession(tcp::socket&& socket, ServerContext& ctx, long long runId)
-    : ws_(std::move(socket)), ctx_(ctx), runId_(runId) {
-  ctx_.conns.addStream();
+    : ws_(std::move(socket)), ctx_(ctx), conns_(ctx.conns), runId_(runId) {
+  conns_->addStream();
 }
 
-WsSession::~WsSession() { ctx_.conns.removeStream(); }
+WsSession::~WsSession() { conns_->removeStream(); }
 
 void WsSession::start(std::shared_ptr<http::request<http::string_body>> req) {
   auto& sock = beast::get_lowest_layer(ws_).socket();

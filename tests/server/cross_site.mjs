@@ -99,7 +99,7 @@ const pages = {
     <script>document.getElementById('f').submit()</script></body>`,
   '/frame.html': `<!doctype html><body><iframe id=lab src='${base}/' width=800 height=600></iframe></body>`,
   '/ws.html': `<!doctype html><script>
-    const ws = new WebSocket('ws://127.0.0.1:${labdPort}/ws/runs/1');
+    const ws = new WebSocket('ws://127.0.0.1:${labdPort}/ws/runs/' + new URLSearchParams(location.search).get('run'));
     ws.onopen = () => document.title = 'open';
     ws.onerror = () => document.title = 'refused';
   </script>`,
@@ -168,12 +168,6 @@ try {
     assert(!url.startsWith(base) || !/RobustLab|dashboard/i.test(content), `labd's page rendered in a frame: ${url} "${content.slice(0, 100)}"`);
   });
 
-  await step('a WebSocket from another origin is refused', async () => {
-    await page.goto(`${evil}/ws.html`);
-    await page.waitForFunction(() => document.title !== '', null, { timeout: 10000 });
-    assert((await page.title()) === 'refused', `the WebSocket opened (${await page.title()})`);
-  });
-
   await step("labd's own page still starts a run (positive control)", async () => {
     await page.goto(`${base}/`);
     const status = await page.evaluate(async (body) => {
@@ -182,6 +176,39 @@ try {
     }, JSON.stringify(run));
     assert(status === 201, `same-origin POST got ${status}`);
     assert((await runsTotal()) === 1, 'the run is not listed');
+  });
+
+  const runId = (await (await fetch(`${base}/api/runs`)).json()).runs[0]?.id;
+  await step('a WebSocket to that run from another origin, or under a rebinding name, is refused', async () => {
+    await page.goto(`${evil}/ws.html?run=${runId}`);
+    await page.waitForFunction(() => document.title !== '', null, { timeout: 10000 });
+    assert((await page.title()) === 'refused', `the WebSocket from another origin opened (${await page.title()})`);
+    // The rebinding page: same-origin with labd's port under the attacker's name.
+    await page.goto(`http://evil.test:${labdPort}/`).catch(() => {});
+    const outcome = await page.evaluate(
+      (id) =>
+        new Promise((resolve) => {
+          const ws = new WebSocket(`ws://evil.test:${location.port}/ws/runs/${id}`);
+          ws.onopen = () => resolve('open');
+          ws.onerror = () => resolve('refused');
+          setTimeout(() => resolve('timeout'), 8000);
+        }),
+      runId,
+    );
+    assert(outcome === 'refused', `the WebSocket under the rebinding name: ${outcome}`);
+    // labd's own page can stream it.
+    await page.goto(`${base}/`);
+    const own = await page.evaluate(
+      (id) =>
+        new Promise((resolve) => {
+          const ws = new WebSocket(`ws://${location.host}/ws/runs/${id}`);
+          ws.onmessage = (m) => resolve(JSON.parse(m.data).type);
+          ws.onerror = () => resolve('refused');
+          setTimeout(() => resolve('timeout'), 8000);
+        }),
+      runId,
+    );
+    assert(own === 'header', `labd's own page did not get the stream (${own})`);
   });
 } finally {
   await browser.close();

@@ -145,10 +145,11 @@ inline Reply post(unsigned short port, const std::string& target, const json& bo
 
 // Sends raw bytes, half-closes, and returns whatever comes back until EOF
 // (empty when the server closed without answering).
-inline std::string rawExchange(unsigned short port, const std::string& bytes) {
+inline std::string rawExchange(unsigned short port, const std::string& bytes,
+                               std::chrono::seconds timeout = std::chrono::seconds(10)) {
   net::io_context ioc;
   beast::tcp_stream stream(ioc);
-  stream.expires_after(std::chrono::seconds(10));
+  stream.expires_after(timeout);
   stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
   beast::error_code ec;
   net::write(stream, net::buffer(bytes), ec);

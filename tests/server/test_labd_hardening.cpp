@@ -173,7 +173,7 @@ RawAnswer raw(unsigned short port, const std::string& method, const std::string&
   if (!body.empty() || method != "GET") req += "Content-Length: " + std::to_string(body.size()) + "\r\n";
   req += "\r\n" + body;
   RawAnswer a;
-  a.text = rawExchange(port, req);
+  a.text = rawExchange(port, req, std::chrono::seconds(60));  // generous: the machine is shared
   a.status = statusOf(a.text);
   a.body = bodyOf(a.text);
   return a;
@@ -531,14 +531,14 @@ std::pair<int, std::string> runLabd(const std::vector<std::string>& args, double
 // stayed "running, stored" for ever; its samples were lost.
 TEST(LabdStorage, AFailedStoreEndsTheRunFailedAndKeepsItsSamples) {
   const auto db = tempDb("diskfull");
-  // Files labd writes may not pass 2 MB (as a full disk would refuse them).
+  // Files labd writes may not pass 4 MB (as a full disk would refuse them).
   Labd d(db, {}, [] {
     signal(SIGXFSZ, SIG_IGN);
-    rlimit rl{2u << 20, 2u << 20};
+    rlimit rl{4u << 20, 4u << 20};
     setrlimit(RLIMIT_FSIZE, &rl);
   });
   const auto p = d.port();
-  const long long id = startRun(p, {{"mode", "fast"}, {"duration", 100}, {"scenario", "ch2-cool-tracking"}});
+  const long long id = startRun(p, {{"mode", "fast"}, {"duration", 100}, {"scenario", "ch2-yang-tracking"}});
   ASSERT_GT(id, 0);
   WsClient ws(p, "/ws/runs/" + std::to_string(id));
   const auto frames = ws.all(std::chrono::seconds(120));

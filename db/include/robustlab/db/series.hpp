@@ -29,15 +29,19 @@ namespace rl::db {
 
 inline constexpr std::size_t kSeriesChunkRows = 8192;
 
-// Encodes n values (chooses the transform); bit-exact with decodeChunk.
-std::string encodeChunk(std::span<const double> values);
+// Encodes n values, bit-exact with decodeChunk. `best`: tries every transform
+// and keeps the smallest (for chunks that stay); otherwise only delta, the
+// usual winner, at a faster level (a partial chunk that the next flush rewrites).
+std::string encodeChunk(std::span<const double> values, bool best = true);
 // Decodes into `out` (its size is the value count); DbError when the blob is
 // damaged or does not hold out.size() values. Also reads format 0 (raw float64).
 void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
 
 // Writes rows [from, to) of `rec` for run `id` (inside the caller's
 // transaction): every chunk those rows touch, whole from its first row.
-void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to);
+// `final`: `to` is the run's last row (its partial last chunk stays as written).
+void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_t from, std::size_t to,
+                 bool final = true);
 
 // Rows [first, first + count) of run `id`'s channels `channels` (indices into
 // `layout`), as a recorder whose row 0 is `first`; `layout` is the run's full

@@ -2,10 +2,11 @@
 // (Api::handle) and to every WebSocket upgrade (the transport), whatever the
 // route — so that no web page a lab user visits can drive labd:
 //
-//   Host       — only names that are this server's: localhost names, loopback
-//                addresses, the bound address (any IP literal when bound to a
-//                wildcard), --allow-host names; the port, when given, is ours.
-//                Refuses DNS rebinding (Host: evil.example).
+//   Host       — only names that are this server's: localhost names and
+//                loopback addresses (any port: they cannot be rebound), the
+//                bound address (any IP literal when bound to a wildcard) with
+//                our port, --allow-host names. Refuses DNS rebinding
+//                (Host: evil.example).
 //   Origin     — a state-changing request (any method but GET/HEAD) and a
 //                WebSocket upgrade carrying an Origin must come from the
 //                server's own origin or an --allow-origin one; without an
