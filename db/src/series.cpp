@@ -84,17 +84,26 @@ std::string encodeChunk(std::span<const double> values, bool bestOf) {
   std::string shuffled, best;
   unsigned char bestT = stored;
   std::string frame(ZSTD_compressBound(n * 8), '\0');
+  // The transforms are compared at zstd's fastest level; the winner of a chunk
+  // that stays is then compressed at kLevel.
   const std::initializer_list<Transform> all = {none, delta, xorPrev, delta2}, quick = {delta};
   for (Transform t : bestOf ? all : quick) {
     forward(u, t, w);
     shuffle(w, shuffled);
-    const std::size_t size = ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(),
-                                               shuffled.size(), bestOf ? kLevel : 1);
+    const std::size_t size =
+        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), 1);
     if (ZSTD_isError(size)) continue;
     if (best.empty() || size < best.size()) {
       best.assign(frame.data(), size);
       bestT = t;
     }
+  }
+  if (bestOf && !best.empty()) {
+    forward(u, static_cast<Transform>(bestT), w);
+    shuffle(w, shuffled);
+    const std::size_t size =
+        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
+    if (!ZSTD_isError(size) && size < best.size()) best.assign(frame.data(), size);
   }
   std::string out;
   if (best.empty() || best.size() + 2 >= n * 8) {

@@ -612,8 +612,22 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
     auto push = [&](std::shared_ptr<const std::string> f) { c.sub->queue(std::move(f)); };
     if (!c.headerSent) sendHeader(r, c);
     int room = limits_.queueFrames - c.sub->pending.load();
-    // Lag is measured in bytes handed over and not yet written, as well as in frames.
-    auto full = [&] { return room <= 0 || c.sub->pendingBytes.load() >= limits_.queueBytes; };
+    // Lag is measured in frames and in the time the bytes handed over and not
+    // yet written take at the client's measured pace.
+    const double pace = c.sub->bytesPerSecond();
+    auto full = [&] {
+      if (room <= 0) return true;
+      const auto pending = static_cast<double>(c.sub->pendingBytes.load());
+      if (pending < static_cast<double>(limits_.queueBytes)) return false;
+      if (pace <= 0) return pending >= static_cast<double>(limits_.unmeasuredQueueBytes);
+      return pending / pace > limits_.maxLagSeconds;
+    };
+    // Full-resolution frames of a client catching up: about a quarter of a
+    // second of its pace each, so that a slow client's frames stay small.
+    const double rowBytes = 12.0 * static_cast<double>(rec.channelCount()) + 4;
+    const std::size_t catchUpRows =
+        pace > 0 ? std::clamp<std::size_t>(static_cast<std::size_t>(pace * 0.25 / rowBytes), 64, limits_.frameRows)
+                 : limits_.frameRows;
     if (full() && c.row < published) {
       c.lagging = true;
       ++it;
@@ -624,8 +638,6 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
         // One decimated frame over everything missed, no bigger than the client
         // takes in about a quarter of a second at its measured pace.
         const std::size_t n = published - c.row;
-        const double rowBytes = 12.0 * static_cast<double>(rec.channelCount()) + 4;
-        const double pace = c.sub->bytesPerSecond();
         const std::size_t rowsAllowed =
             pace > 0 ? std::clamp<std::size_t>(static_cast<std::size_t>(pace * 0.25 / rowBytes), 16, limits_.decimatedRows)
                      : limits_.decimatedRows;
@@ -646,7 +658,7 @@ void RunManager::streamTick(LiveRun& r, bool progressTick) {
       } else {
         // Catching up (late joiner): the backlog in full-resolution chunks.
         while (!full() && c.row < published) {
-          const std::size_t b = std::min(published, c.row + limits_.frameRows);
+          const std::size_t b = std::min(published, c.row + catchUpRows);
           push(std::make_shared<const std::string>(samplesFrame(rec, c.row, b, 1, false)));
           c.row = b;
           --room;

@@ -164,7 +164,7 @@ TEST(LabdApi, RunRoundTrip) {
 
   // List, filter, paging, compare.
   const long long id2 = startRun(p, {{"mode", "fast"}, {"params", {{"k", 20}}}});
-  waitEnded(p, id2);
+  waitStored(p, id2);  // the list filters the stored rows
   auto list = get(p, "/api/runs?scenario=ch2-regulation&status=completed&limit=1").j();
   EXPECT_EQ(list["total"], 2);
   ASSERT_EQ(list["runs"].size(), 1u);

@@ -244,8 +244,12 @@ struct Limits {
   // and stored runs being read. Past it, new runs and replays get 503 busy.
   std::size_t memoryBudget = std::size_t{1} << 30;
   int queueFrames = 32;                               // per subscriber
-  // Bytes handed to a subscriber and not yet written before it counts as lagging.
-  std::size_t queueBytes = 128 * 1024;
+  // A subscriber lags when what it has been handed and not yet written would
+  // take it more than maxLagSeconds at its measured pace (and is at least
+  // queueBytes), or — before its pace is known — passes unmeasuredQueueBytes.
+  std::size_t queueBytes = 64 * 1024;
+  std::size_t unmeasuredQueueBytes = 4 << 20;
+  double maxLagSeconds = 0.5;
   std::size_t frameRows = 2048;                       // rows per full-resolution frame
   std::size_t decimatedRows = 256;                    // rows per decimated frame
   double framesPerSecond = 60;
