@@ -66,6 +66,33 @@ TEST(Sensor, PseudoDifferentiatorTracksARampAndFiltersLikeItsTransferFunction) {
   EXPECT_NEAR(peak, w / std::sqrt(1 + 0.01 * 0.01 * w * w), 0.01 * w);
 }
 
+// Issue 17 #4: a filter at rest on q0 gave (2T − Ts)/(2T + Ts) q̇(0) as the
+// first estimate (3.567 instead of 3.75 rad/s with T = 10 ms, Ts = 0.5 ms).
+TEST(Sensor, FirstVelocityEstimateIsTheInitialVelocity) {
+  SensingConfig c;
+  c.velocity = VelocitySource::pseudo_differentiator;
+  c.filterT = 0.01;
+  const double Ts = 5e-4, v0 = 3.75;
+  Sensor s(1, Ts, c);
+  Measurement m{Vec::Zero(1), Vec::Zero(1), Vec::Zero(1)};
+  s.reset(Vec::Constant(1, 0.2), Vec::Constant(1, v0));
+  s.measure(Vec::Constant(1, 0.2), Vec::Constant(1, v0), m);
+  EXPECT_DOUBLE_EQ(m.qd[0], v0);
+  EXPECT_EQ(m.qdd[0], 0.0);
+  // A constant velocity is estimated exactly from the first sample on.
+  for (int k = 1; k <= 50; ++k) {
+    s.measure(Vec::Constant(1, 0.2 + v0 * k * Ts), Vec::Constant(1, v0), m);
+    ASSERT_NEAR(m.qd[0], v0, 1e-9) << "k = " << k;
+    ASSERT_NEAR(m.qdd[0], 0.0, 1e-6) << "k = " << k;
+  }
+  // Also for T < Ts/2, where the filter's pole (2T − Ts)/(2T + Ts) is negative.
+  c.filterT = 1e-4;
+  Sensor f(1, Ts, c);
+  f.reset(Vec::Zero(1), Vec::Constant(1, -2.0));
+  f.measure(Vec::Zero(1), Vec::Constant(1, -2.0), m);
+  EXPECT_DOUBLE_EQ(m.qd[0], -2.0);
+}
+
 TEST(Reference, AnalyticDerivativesMatchFiniteDifferences) {
   JointReference r;
   r.terms = {{ReferenceTerm::Kind::constant, 1.25},

@@ -25,8 +25,19 @@ void Sensor::reset(CVecRef q0, CVecRef qd0) {
 
 void Sensor::estimate(const Vec& qm, CVecRef qdTrue, Measurement& out) noexcept {
   out.q = qm;
+  if (first_ && config_.velocity == VelocitySource::pseudo_differentiator) {
+    // The filter starts in the steady state of the initial motion: the first
+    // estimate is q̇(0) itself (no derivative kick from the first difference,
+    // and no lag: a motion at constant velocity is estimated exactly from the
+    // first sample on), the acceleration estimate 0.
+    qPrev_ = qm;
+    first_ = false;
+    out.qd = vPrev_;
+    out.qdd.setZero();
+    aPrev_.setZero();
+    return;
+  }
   if (first_) {
-    // The filters start at rest on the initial state: no derivative kick.
     qPrev_ = qm;
     first_ = false;
   }

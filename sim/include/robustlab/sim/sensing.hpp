@@ -11,6 +11,10 @@
 //      v[k] = ((2T − Ts) v[k−1] + 2 (q_m[k] − q_m[k−1])) / (2T + Ts).
 //    Tustin keeps the filter stable for every T > 0 and matches the
 //    continuous filter's phase well below the Nyquist frequency.
+//    Start-up: reset(q0, q̇0) puts the filter in the steady state of a motion
+//    at q̇0, so the first estimate is exactly q̇0 (v[0] = q̇0, not the
+//    (2T − Ts)/(2T + Ts) q̇0 a filter at rest would give) and a constant
+//    velocity is estimated exactly from the first sample on.
 //
 // Acceleration estimate (for time-delay estimation): the same filter applied
 // to the velocity estimate (exact mode: backward difference of the true q̇).
@@ -40,7 +44,7 @@ struct Measurement {
 class Sensor {
  public:
   Sensor(int dof, double controlPeriod, SensingConfig config);
-  // Starts the filters at rest on the initial state.
+  // Starts the filters on the initial state: the first velocity estimate is q̇0.
   void reset(CVecRef q0, CVecRef qd0);
   // One sample per control period. Never allocates.
   void measure(CVecRef qTrue, CVecRef qdTrue, Measurement& out) noexcept;
