@@ -21,7 +21,7 @@ add_library(robustlab_hardware
 target_include_directories(robustlab_hardware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(robustlab_hardware
   PUBLIC robustlab_sim nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE robustlab_warnings)
+  PRIVATE robustlab_lab robustlab_warnings)  # lab: the shared number parser (lab/numbers.hpp)
 target_compile_definitions(robustlab_hardware PUBLIC
   ROBUSTLAB_HARDWARE_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 

@@ -27,13 +27,35 @@ TEST(Params, ValidationNamesTheProblemAndTheAllowedValues) {
   EXPECT_TRUE(validate(specs, 2, {{"W", {std::nan("")}}}));
 }
 
-TEST(Params, ParseListAcceptsScalarsAndCommaLists) {
-  EXPECT_EQ(parseList("3"), (std::vector<double>{3}));
-  EXPECT_EQ(parseList("1,2.5"), (std::vector<double>{1, 2.5}));
-  EXPECT_FALSE(parseList("1,,2"));
-  EXPECT_FALSE(parseList("abc"));
-  EXPECT_FALSE(parseList("1,"));
-  EXPECT_FALSE(parseList(""));
+// Issue 17 #6 / #9: an out-of-range value is echoed exactly (100000.0001, not
+// the 6-digit 100000), and integer parameters refuse fractions.
+TEST(Params, RangeMessagesEchoTheValueAndIntegersAreWhole) {
+  rl::ctrl::ParamSpec k;
+  k.name = "k";
+  k.unit = "N·m";
+  k.max = 1e5;
+  const auto err = rl::ctrl::checkRange(k, 100000.0001);
+  ASSERT_TRUE(err);
+  EXPECT_NE(err->find("'k' = 100000.0001 is out of range; allowed: [0, 100000] N·m"), std::string::npos) << *err;
+  const auto typed = rl::ctrl::checkRange(k, 1e6, "1E+6");
+  ASSERT_TRUE(typed);
+  EXPECT_NE(typed->find("= 1E+6 is out of range"), std::string::npos) << *typed;
+  rl::ctrl::ParamSpec n;
+  n.name = "delay_steps";
+  n.min = 1;
+  n.max = 16;
+  n.kind = rl::ctrl::ParamKind::integer;
+  EXPECT_FALSE(rl::ctrl::checkRange(n, 3));
+  const auto frac = rl::ctrl::checkRange(n, 2.5);
+  ASSERT_TRUE(frac);
+  EXPECT_NE(frac->find("not a whole number; allowed: whole numbers in [1, 16]"), std::string::npos) << *frac;
+  // The controller that has one declares it so.
+  const auto* abftsmc = rl::ctrl::findController("abftsmc");
+  ASSERT_NE(abftsmc, nullptr);
+  const auto* spec = rl::ctrl::findSpec(abftsmc->info.params, "delay_steps");
+  ASSERT_NE(spec, nullptr);
+  EXPECT_EQ(spec->kind, rl::ctrl::ParamKind::integer);
+  EXPECT_TRUE(rl::ctrl::validate(abftsmc->info.params, 2, {{"delay_steps", {1.5}}}));
 }
 
 TEST(Params, ApplyBroadcastsAndReadsBack) {

@@ -1,26 +1,36 @@
 #include "robustlab/controllers/params.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <sstream>
 
 namespace rl::ctrl {
 
 namespace {
+// Shortest decimal form that reads back as the same double: 100000.0001 stays
+// 100000.0001 (an ostream's default 6 digits would print 100000).
 std::string number(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  // Plain digits for everyday magnitudes (100000, not 1e+05), as lab::numparse::format.
+  char buf[400];
+  const double a = std::abs(v);
+  const auto fmt = (a != 0 && (a < 1e-4 || a >= 1e16)) ? std::chars_format::scientific : std::chars_format::fixed;
+  const auto res = std::to_chars(buf, buf + sizeof buf, v, fmt);
+  return std::string(buf, res.ptr);
 }
 std::string rangeText(const ParamSpec& s) {
   return std::string(s.minExclusive ? "(" : "[") + number(s.min) + ", " + number(s.max) + "]";
 }
 }  // namespace
 
-std::optional<std::string> checkRange(const ParamSpec& spec, double value) {
+std::optional<std::string> checkRange(const ParamSpec& spec, double value, std::string_view typed) {
+  const std::string shown = typed.empty() ? number(value) : std::string(typed);
   const bool low = spec.minExclusive ? value <= spec.min : value < spec.min;
+  const std::string range = (spec.kind == ParamKind::integer ? "whole numbers in " : "") + rangeText(spec) +
+                            (spec.unit.empty() ? "" : " " + spec.unit);
   if (!std::isfinite(value) || low || value > spec.max)
-    return "parameter '" + spec.name + "' = " + number(value) + " is out of range; allowed: " + rangeText(spec) +
-           (spec.unit.empty() ? "" : " " + spec.unit);
+    return "parameter '" + spec.name + "' = " + shown + " is out of range; allowed: " + range;
+  if (spec.kind == ParamKind::integer && value != std::floor(value))
+    return "parameter '" + spec.name + "' = " + shown + " is not a whole number; allowed: " + range;
   return std::nullopt;
 }
 
@@ -65,26 +75,6 @@ std::optional<ParamError> validate(const std::vector<ParamSpec>& specs, int dof,
 std::vector<double> expand(const ParamSpec& spec, int dof, const std::vector<double>& values) {
   if (spec.shape == Shape::per_joint && values.size() == 1) return std::vector<double>(static_cast<std::size_t>(dof), values[0]);
   return values;
-}
-
-std::optional<std::vector<double>> parseList(const std::string& text) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t pos = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &pos);
-    } catch (...) {
-      return std::nullopt;
-    }
-    while (pos < item.size() && std::isspace(static_cast<unsigned char>(item[pos]))) ++pos;
-    if (pos != item.size()) return std::nullopt;
-    out.push_back(v);
-  }
-  if (out.empty() || (!text.empty() && text.back() == ',')) return std::nullopt;
-  return out;
 }
 
 }  // namespace rl::ctrl

@@ -3,9 +3,11 @@
 #include "robustlab/hardware/arm.hpp"
 #include "robustlab/hardware/calibration.hpp"
 #include "robustlab/hardware/emulator.hpp"
+#include "robustlab/lab/numbers.hpp"
 
 #include <algorithm>
 #include <csignal>
+#include <filesystem>
 #include <functional>
 #include <pthread.h>
 
@@ -52,14 +54,14 @@ struct Args {
     auto it = values.find(k);
     return it == values.end() ? d : it->second;
   }
+  // Through the shared number parser (lab/numbers.hpp): decimal only, the value echoed as typed.
   double number(const std::string& k, double d, double lo, double hi) const {
     if (!has(k)) return d;
-    const std::string s = get(k);
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0' || !(v >= lo && v <= hi))
-      throw BadInput(k + " " + s + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return v;
+    try {
+      return lab::numparse::toDouble(get(k), k, lo, hi);
+    } catch (const lab::numparse::NumberError& e) {
+      throw BadInput(e.what());
+    }
   }
 };
 
@@ -71,10 +73,17 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+// A serial port or emulator link that does not exist is bad input (exit 2), not a failure.
+void requirePort(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw BadInput("--port '" + path + "': no such file (give a serial port such as /dev/ttyUSB0, or an emulator's link)");
+}
+
 double parseBaud(const std::string& s) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0' || !units::baudValueFor(v))
+  const auto p = lab::numparse::parseDouble(s);
+  const double v = p.value;
+  if (!p || !units::baudValueFor(v))
     throw BadInput("baud '" + s + "' is not a Dynamixel rate (2,000,000 / (v + 1) within 3 %, e.g. 1000000, "
                    "500000, 115200, 57600)");
   return units::baudFromValue(*units::baudValueFor(v));
@@ -83,9 +92,8 @@ double parseBaud(const std::string& s) {
 std::vector<std::uint8_t> parseIds(const std::string& s) {
   std::vector<std::uint8_t> ids;
   for (const auto& p : split(s, ',')) {
-    char* end = nullptr;
-    const long v = std::strtol(p.c_str(), &end, 10);
-    if (end == p.c_str() || *end != '\0' || v < 0 || v > proto::kMaxId)
+    const auto v = lab::numparse::parseInt(p, 0, proto::kMaxId).value;
+    if (!lab::numparse::parseInt(p, 0, proto::kMaxId))
       throw BadInput("--ids: '" + p + "' is not a servo ID (0..253)");
     ids.push_back(static_cast<std::uint8_t>(v));
   }
@@ -134,12 +142,15 @@ int runScanCommand(int argc, char** argv) {
     if (a.has("--ids")) {
       const auto r = split(a.get("--ids"), '-');
       if (r.size() != 2) throw BadInput("--ids: expected FIRST-LAST, e.g. 0-20");
-      first = std::stoi(r[0]);
-      last = std::stoi(r[1]);
+      const auto f = lab::numparse::parseInt(r[0], 0, proto::kMaxId), l = lab::numparse::parseInt(r[1], 0, proto::kMaxId);
+      if (!f || !l) throw BadInput("--ids '" + a.get("--ids") + "': FIRST and LAST must be whole numbers in 0..253");
+      first = static_cast<int>(f.value);
+      last = static_cast<int>(l.value);
       if (first < 0 || last > proto::kMaxId || first > last)
         throw BadInput("--ids: FIRST-LAST must satisfy 0 <= FIRST <= LAST <= 253");
     }
     const double timeoutMs = a.number("--timeout-ms", 3, 0.1, 1000);
+    requirePort(a.get("--port"));
     SerialPort port(a.get("--port"), bauds.front());
     Bus bus(port);
     const auto found = bus.scan(bauds, static_cast<std::uint8_t>(first), static_cast<std::uint8_t>(last),
@@ -249,6 +260,7 @@ int runCalibrateCommand(int argc, char** argv) {
     o.step = a.number("--step", o.step, 0.01, 0.3);
     o.duration = a.number("--duration", o.duration, 0.1, 5);
     o.repeats = static_cast<int>(a.number("--repeats", o.repeats, 1, 10));
+    requirePort(a.get("--port"));
     SerialPort port(a.get("--port"), cfg.baud);
     installSignalTorqueOff();
     const int slot = registerSignalTorqueOff(port.fd());

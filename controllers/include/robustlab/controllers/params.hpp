@@ -15,6 +15,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -23,6 +24,9 @@ namespace rl::ctrl {
 using Vec = Eigen::VectorXd;
 
 enum class Shape { scalar, per_joint };
+// real: any value in the range; integer: whole numbers only (counts such as
+// a delay in control periods). The schema says which ("kind").
+enum class ParamKind { real, integer };
 
 struct ParamSpec {
   std::string name;         // machine name, e.g. "k"
@@ -36,6 +40,7 @@ struct ParamSpec {
   bool tunable = true;      // may change while a run goes on
   std::string description;  // meaning, with the thesis equation
   std::string equation;     // e.g. "(2.34)"
+  ParamKind kind = ParamKind::real;
 };
 
 // Values as exchanged with users: name → one value (scalar) or one per joint.
@@ -47,15 +52,15 @@ struct ParamError {
   std::vector<std::string> allowed;  // valid names, where the name was unknown
 };
 
-// Checks one value against its spec (finite, inside the range).
-std::optional<std::string> checkRange(const ParamSpec& spec, double value);
+// Checks one value against its spec (finite, inside the range, whole for
+// integer parameters). The message shows `typed` (the value as the user wrote
+// it) when given, else the shortest decimal form of `value`.
+std::optional<std::string> checkRange(const ParamSpec& spec, double value, std::string_view typed = {});
 // Validates a partial assignment: every name known, sizes 1 (scalar) or 1/dof
 // (per-joint; a single value is broadcast), values in range.
 std::optional<ParamError> validate(const std::vector<ParamSpec>& specs, int dof, const ParamValues& values);
 // Expands a validated value list to the stored size (broadcasts per-joint scalars).
 std::vector<double> expand(const ParamSpec& spec, int dof, const std::vector<double>& values);
-// Parses "3" or "1,2.5" (CLI --set). Returns nullopt on a syntax error.
-std::optional<std::vector<double>> parseList(const std::string& text);
 const ParamSpec* findSpec(const std::vector<ParamSpec>& specs, const std::string& name);
 int indexOf(const std::vector<ParamSpec>& specs, const std::string& name);
 
