@@ -59,7 +59,7 @@ const std::vector<ParamField<P>>& table() {
       scalarParam(&P::delay_steps, {.name = "delay_steps", .symbol = "L/Ts", .unit = "", .defaultValue = 1, .min = 1,
                                     .max = kAbftsmcMaxDelay, .tunable = false,
                                     .description = "TDE delay L in control periods (a whole number; L = Ts in 4.3)",
-                                    .equation = "(4.22), (4.23)"}),
+                                    .equation = "(4.22), (4.23)", .kind = ParamKind::integer}),
   };
   return t;
 }
@@ -228,7 +228,7 @@ ControlStatus Abftsmc::compute(const ControlInput& in, VecRef tau, std::span<dou
   // Adaptive law (4.14), solved exactly over the period (see discrete.hpp).
   const double Ts = ctx_.controlPeriod;
   for (int i = 0; i < n; ++i)
-    st.khat[i] = leakyIntegratorStep(st.khat[i], std::pow(std::abs(s_[i]), p.rho + 1.0), p.Gamma[i], p.eps[i], Ts);
+    st.khat[i] = adaptiveLawStep(kAbftsmcKhatStep, st.khat[i], std::pow(std::abs(s_[i]), p.rho + 1.0), p.Gamma[i], p.eps[i], Ts);
   return tau.allFinite() ? ControlStatus::ok : ControlStatus::non_finite;
 }
 

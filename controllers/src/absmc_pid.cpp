@@ -178,7 +178,7 @@ ControlStatus Absmc::compute(const ControlInput& in, VecRef tau, std::span<doubl
   const double Ts = ctx_.controlPeriod;
   for (int i = 0; i < n; ++i) {
     state_.integral[i] += Ts * e_[i];
-    state_.khat[i] = leakyIntegratorStep(state_.khat[i], std::abs(s_[i]), p.Gamma[i], p.eps[i], Ts);
+    state_.khat[i] = adaptiveLawStep(kKhatStep, state_.khat[i], std::abs(s_[i]), p.Gamma[i], p.eps[i], Ts);
   }
   return tau.allFinite() ? ControlStatus::ok : ControlStatus::non_finite;
 }

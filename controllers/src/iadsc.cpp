@@ -1,5 +1,7 @@
 #include "robustlab/controllers/iadsc.hpp"
 
+#include "robustlab/controllers/discrete.hpp"
+
 #include "robustlab/controllers/conditions.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -213,7 +215,7 @@ ControlStatus Iadsc::compute(const ControlInput& in, VecRef tau, std::span<doubl
 
   // α_f, k̂2 and τ advance with Ts (explicit Euler); τ held inside the actuator limit.
   for (int i = 0; i < n; ++i) {
-    state_.khat2[i] += Ts * p.Gamma[i] * (std::abs(s2_[i]) - p.eps[i] * state_.khat2[i]);
+    state_.khat2[i] = adaptiveLawStep(kKhat2Step, state_.khat2[i], std::abs(s2_[i]), p.Gamma[i], p.eps[i], Ts);
     state_.alphaF[i] += Ts * dAlphaF_[i];
     const double lim = ctx_.torqueLimit.size() == n ? ctx_.torqueLimit[i] : std::numeric_limits<double>::infinity();
     state_.tau[i] = std::clamp(state_.tau[i] + Ts * u_[i], -lim, lim);

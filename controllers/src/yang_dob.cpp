@@ -1,5 +1,7 @@
 #include "robustlab/controllers/yang_dob.hpp"
 
+#include "robustlab/controllers/discrete.hpp"
+
 #include "robustlab/controllers/conditions.hpp"
 
 #include <algorithm>
@@ -106,7 +108,7 @@ ControlStatus YangDob::compute(const ControlInput& in, VecRef tau, std::span<dou
     // Observer lags and the adaptive gain advance with Ts.
     st.rLag[i] += a * (r - st.rLag[i]);
     st.wRaw[i] += a * (v - st.wRaw[i]);
-    st.etaHat[i] += Ts * p.gamma[i] * (std::abs(r) - p.eps[i] * eta);
+    st.etaHat[i] = adaptiveLawStep(kEtaHatStep, eta, std::abs(r), p.gamma[i], p.eps[i], Ts);
     const auto j = static_cast<std::size_t>(i), m = static_cast<std::size_t>(n);
     signals[j] = r;
     signals[m + j] = w;

@@ -48,7 +48,8 @@ TEST(Abftsmc, RhoAndTdeAndDelayConditionsFailWhenBroken) {
   const auto* tde = ch34::findCondition(big, "tde_contraction");
   EXPECT_FALSE(tde->holds);
   EXPECT_LT(tde->margin, 0);
-  EXPECT_FALSE(ch34::findCondition(make({{"delay_steps", {2.5}}})->conditions(), "delay_whole")->holds);
+  // delay_steps is an integer parameter (issue 17 #9): a fraction is refused when set, not only flagged.
+  EXPECT_ANY_THROW(make({{"delay_steps", {2.5}}}));
   EXPECT_TRUE(ch34::findCondition(make({{"delay_steps", {3}}})->conditions(), "delay_whole")->holds);
 }
 

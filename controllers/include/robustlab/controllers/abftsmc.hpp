@@ -26,6 +26,12 @@
 // 2.0 for δ = 1.1, 31.6 for δ = 1.5). For δ ≤ 1 the factor is bounded and
 // used exactly. sign(s) is exact unless the boundary layer D > 0.
 //
+// Discretisation of (4.14): the exact solution of the leaky law over Ts with
+// |s|^(ρ+1) held (adaptiveLawStep, AdaptiveStep::exact, discrete.hpp). Why
+// exact: the Section 5.6 gains (Γ = 20, ε = 1) at 48 ms give ΓεTs = 0.96,
+// where Euler's factor 1 − ΓεTs = 0.04 is a step from sign reversal
+// (ΓεTs > 1) and two from instability (> 2).
+//
 // Parameters: β (surface weight), δ (terminal exponent), c1 (first
 // backstepping gain, per joint), W (proportional reaching gain), Γ
 // (adaptation rate), ε (leakage), ρ (power-rate exponent), M̄ (diagonal
@@ -53,6 +59,7 @@
 #pragma once
 
 #include "robustlab/controllers/controller.hpp"
+#include "robustlab/controllers/discrete.hpp"
 
 namespace rl::ctrl {
 
@@ -70,6 +77,9 @@ struct AbftsmcState {
   int head = 0;    // next column to write
   int filled = 0;  // columns written so far (≤ kAbftsmcMaxDelay)
 };
+
+// How (4.14) is discretised (see the header comment).
+inline constexpr AdaptiveStep kAbftsmcKhatStep = AdaptiveStep::exact;
 
 class Abftsmc final : public ControllerBase<AbftsmcParams, AbftsmcState> {
  public:

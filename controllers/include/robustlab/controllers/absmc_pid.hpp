@@ -43,15 +43,17 @@
 //   uncertainty bound and is met by adaptation; it is not evaluated.
 //
 // Discretisation: after τ is computed, ∫e advances with forward Euler at Ts
-// and k̂ with the exact solution of (3.27) over Ts (discrete.hpp: forward
-// Euler's factor 1 − ΓεTs is −3.8 with the Section 5.5 gains at 48 ms, which
-// made k̂ alternate in sign and diverge); reset() sets ∫e = 0 and k̂ = k̂(0) (parameter khat0, default 0).
+// and k̂ with the exact solution of (3.27) over Ts (adaptiveLawStep,
+// AdaptiveStep::exact, discrete.hpp). Why exact for (3.27): forward Euler's
+// factor 1 − ΓεTs is −3.8 with the Section 5.5 gains (Γ = 100, ε = 1) at
+// 48 ms, which made k̂ alternate in sign and diverge; reset() sets ∫e = 0 and k̂ = k̂(0) (parameter khat0, default 0).
 //
 // Signals: s_i (sliding variable), khat_i (k̂), z1_i (∫e), z2_i, and for
 // the nonlinear surface c1_i (the current c1,i(e_i)).
 #pragma once
 
 #include "robustlab/controllers/controller.hpp"
+#include "robustlab/controllers/discrete.hpp"
 
 namespace rl::ctrl {
 
@@ -69,6 +71,9 @@ struct AbsmcState {
 };
 
 // Shared implementation; the surface is fixed by the derived class.
+// How (3.27) is discretised (see the header comment).
+inline constexpr AdaptiveStep kKhatStep = AdaptiveStep::exact;
+
 class Absmc : public ControllerBase<AbsmcParams, AbsmcState> {
  public:
   Absmc(const ControllerContext& ctx, AbsmcSurface surface, const std::vector<ParamField<AbsmcParams>>& table,

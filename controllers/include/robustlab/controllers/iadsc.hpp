@@ -17,9 +17,15 @@
 // per joint.
 //
 // Discrete implementation (SPEC 3): the three states α_f, k̂2 and τ advance
-// with the control period Ts by explicit Euler steps,
-//   α_f ← α_f + Ts (α_τ − α_f)/T_f,  k̂2 ← k̂2 + Ts Γ(|s2| − ε k̂2),
-//   τ ← τ + Ts u,
+// with the control period Ts: α_f and τ by explicit Euler steps,
+//   α_f ← α_f + Ts (α_τ − α_f)/T_f,  τ ← τ + Ts u,
+// and k̂2 by the exact solution of the leaky law (2.58) over Ts
+// (adaptiveLawStep, AdaptiveStep::exact, discrete.hpp):
+//   k̂2 ← a k̂2 + (1 − a)|s2|/ε,  a = e^(−ΓεTs).
+// Why exact for (2.58): with the presets' Γε = 10 1/s at Ts = 0.5 ms
+// (ΓεTs = 0.005) it differs from Euler by O((ΓεTs)²) ≈ 1e−5 relative, but a
+// user who tunes Γ or Ts up (ΓεTs > 2, e.g. Γ = 1e4 at 1 ms) would make the
+// Euler update alternate in sign and diverge; the exact step cannot.
 // all evaluated at sample k; the new τ is commanded for the coming period.
 // Because u contains the same (α_τ − α_f)/T_f that moves α_f, the discrete
 // surface obeys s2 ← s2 − Ts (k̂2 sign(s2) + W2 s2) exactly. The explicit filter
@@ -64,6 +70,7 @@
 #pragma once
 
 #include "robustlab/controllers/controller.hpp"
+#include "robustlab/controllers/discrete.hpp"
 
 namespace rl::ctrl {
 
@@ -76,6 +83,9 @@ struct IadscParams {
 struct IadscState {
   Vec tau, alphaF, khat2;
 };
+
+// How (2.58) is discretised (see the header comment).
+inline constexpr AdaptiveStep kKhat2Step = AdaptiveStep::exact;
 
 class Iadsc final : public ControllerBase<IadscParams, IadscState> {
  public:

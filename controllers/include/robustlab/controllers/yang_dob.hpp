@@ -21,8 +21,12 @@
 // which is stable for every λ > 0. u in the observer is the torque the plant
 // received during the last period (after saturation), the input the local
 // model actually saw. ŵ = ŵ_raw clipped to ±w̄ (the saturation is part of the
-// law (A.59)); the filters themselves are not clipped. η̂ advances with an
-// explicit Euler step of Ts.
+// law (A.59)); the filters themselves are not clipped. η̂ advances by the
+// exact solution of the leaky law (A.58) over Ts (adaptiveLawStep,
+// AdaptiveStep::exact, discrete.hpp), like every adaptive law here: with
+// γε = 0.05 1/s at Ts = 0.5 ms it equals Euler to 1e−10 relative, and it
+// stays stable and positive for any γ, ε, Ts a user may set (Euler's factor
+// 1 − γεTs would turn negative beyond γεTs = 1).
 // Initial state: p = r(0), ū = 0, ŵ_raw = 0, η̂ = η̂(0) (parameter eta0).
 //
 // Parameters (defaults: Yang et al.'s values listed after (A.59)):
@@ -46,6 +50,7 @@
 #pragma once
 
 #include "robustlab/controllers/controller.hpp"
+#include "robustlab/controllers/discrete.hpp"
 
 namespace rl::ctrl {
 
@@ -59,6 +64,9 @@ struct YangDobState {
   Vec uLag;     // ū = u/(1 + λs)
   Vec wRaw;     // Q(s)(m_o s r − u), before saturation
 };
+
+// How (A.58) is discretised (see the header comment).
+inline constexpr AdaptiveStep kEtaHatStep = AdaptiveStep::exact;
 
 class YangDob final : public ControllerBase<YangDobParams, YangDobState> {
  public:
