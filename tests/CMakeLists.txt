@@ -28,7 +28,7 @@ file(GLOB ROBUSTLAB_REPRO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/re
 if(ROBUSTLAB_REPRO_TESTS)
   robustlab_test(test_reproduction SOURCES ${ROBUSTLAB_REPRO_TESTS} LIBS robustlab_lab)
 endif()
-robustlab_test(test_lab SOURCES test_run.cpp test_scenarios.cpp LIBS robustlab_lab)
+robustlab_test(test_lab SOURCES test_run.cpp test_scenarios.cpp test_numbers.cpp LIBS robustlab_lab)
 # The CLI end to end (exit codes, CSV, determinism).
 add_test(NAME labctl_cli COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/cli-test
          -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_cli.cmake)
@@ -50,3 +50,14 @@ if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json)
   endif()
 endif()
 add_subdirectory(server)
+
+# docs/reproduction's generated tables against what `labctl compare --markdown` prints now
+# (issue 17 #7). All presets: about 30 s on the 2-core machine.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME reproduction_docs
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/reproduction_docs.py --check
+                   --labctl $<TARGET_FILE:labctl> --docs ${CMAKE_SOURCE_DIR}/docs/reproduction)
+  set_tests_properties(reproduction_docs PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
+endif()

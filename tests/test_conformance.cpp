@@ -68,21 +68,23 @@ TEST_P(Conformance, ResetRestoresTheInitialState) {
   auto& c = *exp.controller;
   const int n = scenario->dof;
   sim::Vec q = exp.q0, qd = exp.qd0, qdd = sim::Vec::Zero(n), tauPrev = sim::Vec::Zero(n), f;
-  sim::ReferenceSample ref(n);
+  sim::ReferenceSample ref(n), task(exp.taskReference ? exp.taskReference->dof() : 0);
   std::vector<double> signals(c.signals().size());
   sim::Vec tau = sim::Vec::Zero(n);
   auto pass = [&]() {
     std::vector<double> out;
     for (int k = 0; k < 200; ++k) {
       const double t = k * scenario->controlPeriod;
-      exp.reference->evaluate(t, ref);
+      if (exp.reference) exp.reference->evaluate(t, ref);
+      else exp.taskReference->evaluate(t, task);
       // A fixed, state-independent input sequence.
       for (int i = 0; i < n; ++i) {
         q[i] = exp.q0[i] + 0.05 * std::sin(3 * t + i);
         qd[i] = 0.15 * std::cos(3 * t + i);
         qdd[i] = -0.45 * std::sin(3 * t + i);
       }
-      const ctrl::ControlInput in{t, q, qd, qdd, ref.q, ref.qd, ref.qdd, ref.qddd, tauPrev, f};
+      const ctrl::ControlInput in{t, q, qd, qdd, ref.q, ref.qd, ref.qdd, ref.qddd, tauPrev, f,
+                                  exp.taskReference ? &task : nullptr};
       if (k == 0) c.reset(in);
       EXPECT_EQ(c.compute(in, tau, signals), ctrl::ControlStatus::ok);
       tauPrev = tau;

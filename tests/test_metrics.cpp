@@ -151,3 +151,28 @@ TEST(Metrics, StepAtALaterTimeIsMeasuredFromItsStepTime) {
 }
 
 }  // namespace
+
+namespace {
+// Issue 17 #9: a joint that starts on its reference has no transient metrics
+// ("e(0) = 0: no transient"), but its peak |e| is a real value.
+TEST(Metrics, PeakErrorIsDefinedWhenTheJointStartsOnItsReference) {
+  std::vector<double> t, e, u, ref;
+  const double Ts = 1e-3;
+  for (int k = 0; k <= 2000; ++k) {
+    t.push_back(k * Ts);
+    e.push_back(0.03 * std::sin(3.0 * k * Ts) * std::exp(-k * Ts));  // e(0) = 0
+    u.push_back(0);
+    ref.push_back(0);
+  }
+  rl::lab::MetricsConfig cfg;
+  cfg.task = rl::lab::TaskKind::tracking;
+  const auto m = rl::lab::computeMetrics({t, e, u, ref, 0.0}, cfg);
+  EXPECT_FALSE(m.rise_time.value);
+  ASSERT_TRUE(m.e_peak.value);
+  double peak = 0;
+  for (double x : e) peak = std::max(peak, std::abs(x));
+  EXPECT_DOUBLE_EQ(*m.e_peak.value, peak);
+  EXPECT_GT(peak, 0.01);
+  EXPECT_EQ(rl::lab::toJson(m).at("e_peak").get<double>(), peak);
+}
+}  // namespace

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <sstream>
+#include <tuple>
 
 using namespace rl;
 
@@ -136,4 +137,72 @@ TEST(RunLoop, UnknownControllerAndBadParametersAreClearErrors) {
   EXPECT_THROW(lab::buildExperiment(s, opt), lab::ScenarioError);
 }
 
+}  // namespace
+
+namespace {
+// Issue 17 #1: ch3-impedance's x_d (m) went through the joint reference slot,
+// so e = q − x_d mixed rad and m. A task-space run records x, x_d, e_x and the
+// contact force per axis and computes the metrics on them, in m and N.
+TEST(TaskSpaceRun, RecordsTaskChannelsAndMetricsInMetresAndNewtons) {
+  const auto& s = library().get("ch3-impedance");
+  lab::RunOptions opt;
+  opt.duration = 0.3;
+  lab::Run run(lab::buildExperiment(s, opt));
+  run.runToEnd();
+  ASSERT_EQ(run.status(), lab::RunStatus::completed) << run.end().cause;
+  const auto& rec = run.recorder();
+  // No joint reference channels: there is no q_d.
+  EXPECT_LT(rec.channelIndex("qd1"), 0);
+  EXPECT_LT(rec.channelIndex("e1"), 0);
+  EXPECT_LT(rec.channelIndex("dqd1"), 0);
+  for (const auto& [name, group, unit] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"x1", "x", "m"}, {"xd2", "x_d", "m"}, {"ex3", "e_x", "m"}, {"f3", "force", "N"}, {"tau1", "tau", "N·m"}}) {
+    const int c = rec.channelIndex(name);
+    ASSERT_GE(c, 0) << name;
+    EXPECT_EQ(rec.channels()[static_cast<std::size_t>(c)].group, group) << name;
+    EXPECT_EQ(rec.channels()[static_cast<std::size_t>(c)].unit, unit) << name;
+  }
+  // x at t = 0 is the tool at q = 0, [0, 0, 0.56] m (plus the position noise); x_d(0) = [0.3, 0.3, 0.3].
+  const auto x = rec.row(0);
+  EXPECT_NEAR(x[static_cast<std::size_t>(rec.channelIndex("x3"))], 0.56, 1e-3);
+  EXPECT_NEAR(x[static_cast<std::size_t>(rec.channelIndex("xd1"))], 0.3, 1e-12);
+  EXPECT_NEAR(x[static_cast<std::size_t>(rec.channelIndex("ex3"))], 0.26, 1e-3);
+  // The tool reaches the z wall within 0.3 s: a contact force is recorded.
+  double fz = 0;
+  for (double v : rec.column(static_cast<std::size_t>(rec.channelIndex("f3")))) fz = std::max(fz, std::abs(v));
+  EXPECT_GT(fz, 1.0);
+  // Metrics per axis on e_x (m), the contact force as the axis's effort (N).
+  const auto doc = lab::runJson(run, lab::runMetrics(run));
+  EXPECT_EQ(doc.at("reference_space"), "task");
+  ASSERT_EQ(doc.at("axes").size(), 3u);
+  const auto& z = doc.at("axes")[2];
+  EXPECT_EQ(z.at("name"), "z");
+  EXPECT_EQ(z.at("unit"), "m");
+  EXPECT_EQ(z.at("effort_unit"), "N");
+  EXPECT_NEAR(z.at("metrics").at("e_peak").get<double>(), 0.26, 0.01);
+  EXPECT_NEAR(z.at("metrics").at("u_max").get<double>(), fz, 1e-12);
+  // The joints keep their torque metrics; their error metrics say why they are null.
+  const auto& j1 = doc.at("joints")[0];
+  EXPECT_TRUE(j1.at("metrics").at("masse").is_null());
+  EXPECT_NE(j1.at("reasons").at("masse").get<std::string>().find("per axis"), std::string::npos);
+  EXPECT_GT(j1.at("metrics").at("u_max").get<double>(), 0.0);
+  // The table prints the axes with their units.
+  std::ostringstream table;
+  lab::printMetricsTable({{"scenario", s.id}, {"runs", nlohmann::json::array({doc})}}, table);
+  EXPECT_NE(table.str().find("z       variable_c2"), std::string::npos) << table.str();
+  EXPECT_NE(table.str().find("m,N"), std::string::npos) << table.str();
+}
+
+// Joint-space presets keep their layout exactly.
+TEST(TaskSpaceRun, JointSpaceLayoutIsUnchanged) {
+  lab::RunOptions opt;
+  opt.duration = 0.01;
+  lab::Run run(lab::buildExperiment(library().get("ch2-regulation"), opt));
+  const auto& ch = run.recorder().channels();
+  std::string names;
+  for (std::size_t i = 0; i < 9; ++i) names += ch[i].name + ",";
+  EXPECT_EQ(names, "t,q1,qd1,e1,tau1,q2,qd2,e2,tau2,");
+  EXPECT_GE(run.recorder().channelIndex("dqd2"), 0);
+  EXPECT_LT(run.recorder().channelIndex("x1"), 0);
+}
 }  // namespace

@@ -1,5 +1,7 @@
 #include "robustlab/controllers/absmc_impedance.hpp"
 
+#include "robustlab/controllers/discrete.hpp"
+
 #include "robustlab/controllers/conditions.hpp"
 
 #include <Eigen/Cholesky>
@@ -27,7 +29,8 @@ const std::vector<ParamField<P>>& table() {
                            .description = "shape of the variable c2: c2 (1 − (1 − Σ) exp(−η z2²))", .equation = "(3.77)"}),
       jointParam(&P::Md, {.name = "Md", .symbol = "M_d", .unit = "kg", .defaultValue = 0.2, .min = 0, .max = 1e3,
                           .minExclusive = true, .tunable = true,
-                          .description = "desired inertia; B_d = M_d(c1 + c2), K_d = M_d c1 c2", .equation = "(3.48), (3.65)"}),
+                          .description = "desired inertia of (3.48), realised through k_f = 1/M_d; B_d = M_d(c1 + c2), K_d = M_d c1 c2",
+                          .equation = "(3.48), (3.65)"}),
       jointParam(&P::Gamma, {.name = "Gamma", .symbol = "Γ", .unit = "", .defaultValue = 100, .min = 0, .max = 1e6,
                              .minExclusive = true, .tunable = true,
                              .description = "adaptation gain of k̂", .equation = "(3.74)"}),
@@ -43,9 +46,6 @@ const std::vector<ParamField<P>>& table() {
                           .equation = "3.3.3"}),
       jointParam(&P::k0, {.name = "k0", .symbol = "k̂(0)", .unit = "N", .defaultValue = 0, .min = 0, .max = 1e5,
                           .tunable = false, .description = "initial adaptive gain", .equation = "(3.74)"}),
-      scalarParam(&P::kf, {.name = "kf", .symbol = "k_f", .unit = "1/kg", .defaultValue = 1, .min = 0, .max = 1e3,
-                           .tunable = true, .description = "gain of ∫F_e in the sliding variable (1 for impedance)",
-                           .equation = "(3.64)"}),
       scalarParam(&P::lambda, {.name = "lambda", .symbol = "λ", .unit = "m²", .defaultValue = 1e-4, .min = 0, .max = 1,
                                .tunable = true,
                                .description = "damping of the pseudo-inverse J⁻¹ = Jᵀ(JJᵀ + λI)⁻¹", .equation = "(3.44)"}),
@@ -78,9 +78,13 @@ std::string axisName(const char* prefix, int i) {
 }  // namespace
 
 const ControllerInfo& AbsmcImpedance::describe() {
-  static const ControllerInfo info{
-      "absmc_impedance", "ABSMC-PID hybrid impedance control (task space)", "(3.44)–(3.77), (3.96)",
-      "τ = Jᵀ(M_T ẍ_t + C_T ẋ_t + G_T + F_e − k̂∘sign(s) − W s),  s = ẋ − ẋ_t,  k̂̇ = Γ(|s| − εk̂)", specsOf(table())};
+  static const ControllerInfo info = [] {
+    ControllerInfo i{"absmc_impedance", "ABSMC-PID hybrid impedance control (task space)", "(3.44)–(3.77), (3.96)",
+                     "τ = Jᵀ(M_T ẍ_t + C_T ẋ_t + G_T + F_e − k̂∘sign(s) − W s),  s = ẋ − ẋ_t,  k̂̇ = Γ(|s| − εk̂)",
+                     specsOf(table())};
+    i.reference = ReferenceSpace::task;
+    return i;
+  }();
   return info;
 }
 
@@ -127,9 +131,6 @@ std::vector<ConditionResult> AbsmcImpedance::conditions() const {
 
 std::vector<SignalSpec> AbsmcImpedance::signals() const {
   std::vector<SignalSpec> out;
-  for (int i = 0; i < 3; ++i) out.push_back({kAxis[i], "m", axisName("tool position ", i)});
-  for (int i = 0; i < 3; ++i) out.push_back({axisName("e", i), "m", axisName("task error x − x_d along ", i)});
-  for (int i = 0; i < 3; ++i) out.push_back({axisName("Fe_", i), "N", axisName("contact force F_e along ", i)});
   for (int i = 0; i < 3; ++i) out.push_back({axisName("s_", i), "m/s", axisName("sliding variable s = ẋ − ẋ_t, ", i)});
   for (int i = 0; i < 3; ++i) out.push_back({axisName("khat_", i), "N", axisName("adaptive gain k̂, ", i)});
   for (int i = 0; i < 3; ++i) out.push_back({axisName("c2_", i), "1/s", axisName("current c2 (3.96), ", i)});
@@ -152,6 +153,8 @@ ControlStatus AbsmcImpedance::compute(const ControlInput& in, VecRef tau, std::s
   auto& st = state_;
   const double Ts = ctx_.controlPeriod;
   const auto& nominal = *ctx_.nominal;
+  if (!in.task || in.task->q.size() != 3) return ControlStatus::fault;  // needs the task-space reference
+  const sim::ReferenceSample& ref = *in.task;
 
   Eigen::Vector3d x;
   task_->toolPosition(in.q, x);
@@ -164,8 +167,8 @@ ControlStatus AbsmcImpedance::compute(const ControlInput& in, VecRef tau, std::s
   if (in.contactForce.size() == 3) Fe = in.contactForce;
 
   // Backstepping variables.
-  const Eigen::Vector3d ex = x - in.q_d.head<3>();
-  const Eigen::Vector3d exd = xd - in.qd_d.head<3>();
+  const Eigen::Vector3d ex = x - ref.q.head<3>();
+  const Eigen::Vector3d exd = xd - ref.qd.head<3>();
   const Eigen::Vector3d z2 = ex + p.c1.cwiseProduct(st.z1);
   const Eigen::Vector3d z2d = exd + p.c1.cwiseProduct(ex);
   Eigen::Vector3d c2, sigma;
@@ -173,8 +176,10 @@ ControlStatus AbsmcImpedance::compute(const ControlInput& in, VecRef tau, std::s
     sigma[i] = std::abs(Fe[i]) > p.contactThreshold ? 0.0 : 1.0;
     c2[i] = p.variableC2 >= 0.5 ? p.c2[i] * (1 - (1 - sigma[i]) * std::exp(-p.eta[i] * z2[i] * z2[i])) : p.c2[i];
   }
-  xddt_ = in.qdd_d.head<3>() - p.c1.cwiseProduct(exd) - c2.cwiseProduct(z2d) - p.kf * Fe;   // (3.68)
-  xdt_ = in.qd_d.head<3>() - p.c1.cwiseProduct(ex) - c2.cwiseProduct(z2) - p.kf * st.intFe;  // (3.69)
+  // k_f = M_d⁻¹: the declared M_d is the realised one (header, deviation 1).
+  const Eigen::Vector3d kf = p.Md.head<3>().cwiseInverse();
+  xddt_ = ref.qdd.head<3>() - p.c1.cwiseProduct(exd) - c2.cwiseProduct(z2d) - kf.cwiseProduct(Fe);       // (3.68)
+  xdt_ = ref.qd.head<3>() - p.c1.cwiseProduct(ex) - c2.cwiseProduct(z2) - kf.cwiseProduct(st.intFe);     // (3.69)
   const Eigen::Vector3d s = xd - xdt_;                                                        // (3.66)
 
   // Task-space model with the damped pseudo-inverse.
@@ -204,9 +209,6 @@ ControlStatus AbsmcImpedance::compute(const ControlInput& in, VecRef tau, std::s
   const auto put3 = [&](const Eigen::Vector3d& v) {
     for (int i = 0; i < 3; ++i) signals[k++] = v[i];
   };
-  put3(x);
-  put3(ex);
-  put3(Fe);
   put3(s);
   put3(st.khat);
   put3(c2);
@@ -228,7 +230,8 @@ ControlStatus AbsmcImpedance::compute(const ControlInput& in, VecRef tau, std::s
   // Integrators over Ts.
   st.z1 += Ts * ex;
   st.intFe += Ts * Fe;
-  for (int i = 0; i < 3; ++i) st.khat[i] += Ts * p.Gamma[i] * (std::abs(s[i]) - p.epsilon[i] * st.khat[i]);
+  for (int i = 0; i < 3; ++i)
+    st.khat[i] = adaptiveLawStep(kImpedanceKhatStep, st.khat[i], std::abs(s[i]), p.Gamma[i], p.epsilon[i], Ts);
   st.z2 = z2;
   st.z2dot = z2d;
   st.c2 = c2;

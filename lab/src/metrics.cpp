@@ -10,7 +10,7 @@ namespace rl::lab {
 const std::vector<std::string>& metricNames() {
   static const std::vector<std::string> names = {"rise_time", "peak_time",     "overshoot", "undershoot",
                                                  "undershoot_time", "settling_time", "e_ss",  "rmse",
-                                                 "rmse_ss",   "masse",         "u_norm",    "u_rms",
+                                                 "rmse_ss",   "masse",         "e_peak",    "u_norm",    "u_rms",
                                                  "u_max",     "tv"};
   return names;
 }
@@ -19,7 +19,8 @@ namespace {
 
 std::vector<const Metric*> ordered(const JointMetrics& m) {
   return {&m.rise_time, &m.peak_time, &m.overshoot, &m.undershoot, &m.undershoot_time, &m.settling_time, &m.e_ss,
-          &m.rmse,      &m.rmse_ss,   &m.masse,     &m.u_norm,     &m.u_rms,           &m.u_max,         &m.tv};
+          &m.rmse,      &m.rmse_ss,   &m.masse,     &m.e_peak,     &m.u_norm,          &m.u_rms,         &m.u_max,
+          &m.tv};
 }
 
 // Linear interpolation of the time at which x crosses `level` between samples i−1 and i.
@@ -102,13 +103,18 @@ void transient(std::span<const double> t, const std::vector<double>& p, std::siz
 
 }  // namespace
 
+std::vector<Metric*> errorMetrics(JointMetrics& m) {
+  return {&m.rise_time, &m.peak_time, &m.overshoot, &m.undershoot, &m.undershoot_time, &m.settling_time,
+          &m.e_ss,      &m.rmse,      &m.rmse_ss,   &m.masse,      &m.e_peak};
+}
+
 JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
   JointMetrics m;
   const std::size_t n = in.t.size();
   if (n < 2 || in.y.size() != n || in.u.size() != n) {
     const auto none = Metric::none("fewer than two samples");
     for (auto* p : {&m.rise_time, &m.peak_time, &m.overshoot, &m.undershoot, &m.undershoot_time, &m.settling_time,
-                    &m.e_ss, &m.rmse, &m.rmse_ss, &m.masse, &m.u_norm, &m.u_rms, &m.u_max, &m.tv})
+                    &m.e_ss, &m.rmse, &m.rmse_ss, &m.masse, &m.e_peak, &m.u_norm, &m.u_rms, &m.u_max, &m.tv})
       *p = none;
     return m;
   }
@@ -189,6 +195,12 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
     } else {
       m.rmse_ss = m.masse = Metric::none("the run ended before steady state");
     }
+  }
+  // Peak |e| over the run.
+  {
+    double peak = 0;
+    for (double x : e) peak = std::max(peak, std::abs(x));
+    m.e_peak = Metric::of(peak);
   }
   // Control effort and total variation (2.32).
   {

@@ -46,6 +46,7 @@ nlohmann::json paramSpecJson(const ctrl::ParamSpec& s) {
           {"symbol", s.symbol},
           {"unit", s.unit},
           {"shape", s.shape == ctrl::Shape::scalar ? "scalar" : "per_joint"},
+          {"kind", s.kind == ctrl::ParamKind::integer ? "integer" : "real"},
           {"default", s.defaultValue},
           {"min", s.min},
           {"max", s.max},
@@ -58,7 +59,12 @@ nlohmann::json paramSpecJson(const ctrl::ParamSpec& s) {
 nlohmann::json controllerJson(const ctrl::ControllerInfo& info) {
   nlohmann::json params = nlohmann::json::array();
   for (const auto& p : info.params) params.push_back(paramSpecJson(p));
-  return {{"id", info.id}, {"name", info.name}, {"equations", info.equations}, {"law", info.law}, {"params", params}};
+  return {{"id", info.id},
+          {"name", info.name},
+          {"equations", info.equations},
+          {"law", info.law},
+          {"reference", info.reference == ctrl::ReferenceSpace::task ? "task" : "joint"},
+          {"params", params}};
 }
 
 nlohmann::json conditionsJson(const std::vector<ctrl::ConditionResult>& conditions) {
@@ -88,32 +94,78 @@ void printConditionWarnings(const nlohmann::json& run, std::ostream& out) {
           << c.value("detail", "") << ")\n";
 }
 
+namespace {
+struct Col {
+  const char* key;
+  const char* title;
+};
+constexpr Col kCols[] = {{"rise_time", "t_r (s)"},   {"overshoot", "M_p"},   {"peak_time", "t_p (s)"},
+                         {"settling_time", "t_s (s)"}, {"e_ss", "e_ss"},     {"rmse", "RMSE"},
+                         {"masse", "MASSE"},         {"e_peak", "max|e|"},   {"u_norm", "‖u‖"},
+                         {"u_max", "max|u|"},        {"tv", "TV"}};
+
+std::string rowController(const nlohmann::json& r) {
+  const std::string controller = r.value("controller", ""), variant = r.value("variant", "");
+  return variant.empty() || variant == controller ? controller : variant;
+}
+}  // namespace
+
+void printMetricsMarkdown(const nlohmann::json& doc, std::ostream& out) {
+  out << "| joint | controller | status | units |";
+  for (const auto& c : kCols) {
+    std::string title = c.title;  // "max|e|" → "max\|e\|": a bare | would split the cell
+    for (std::size_t p = 0; (p = title.find('|', p)) != std::string::npos; p += 2) title.insert(p, "\\");
+    out << " " << title << " |";
+  }
+  out << "\n|---|---|---|---|";
+  for (std::size_t i = 0; i < std::size(kCols); ++i) out << "---:|";
+  out << "\n";
+  const auto& runs = doc.at("runs");
+  if (runs.empty()) return;
+  for (const char* key : {"joints", "axes"}) {
+    const std::size_t n = runs[0].value(key, nlohmann::json::array()).size();
+    for (std::size_t j = 0; j < n; ++j)
+      for (const auto& r : runs) {
+        const auto& jm = r.at(key).at(j);
+        out << "| " << jm.value("name", "") << " | " << rowController(r) << " | " << r.value("status", "") << " | "
+            << jm.value("unit", "") << ", " << jm.value("effort_unit", "") << " |";
+        for (const auto& c : kCols) out << " " << cell(jm.at("metrics").value(c.key, nlohmann::json())) << " |";
+        out << "\n";
+      }
+  }
+}
+
 void printMetricsTable(const nlohmann::json& doc, std::ostream& out) {
-  struct Col {
-    const char* key;
-    const char* title;
-  };
-  const Col cols[] = {{"rise_time", "t_r (s)"},   {"overshoot", "M_p"},     {"peak_time", "t_p (s)"},
-                      {"settling_time", "t_s (s)"}, {"e_ss", "e_ss"},       {"rmse", "RMSE"},
-                      {"masse", "MASSE"},         {"u_norm", "‖u‖"},        {"u_max", "max|u|"},
-                      {"tv", "TV"}};
+  const auto& cols = kCols;
   out << "scenario " << doc.value("scenario", std::string()) << "\n";
-  out << std::left << std::setw(8) << "joint" << std::setw(18) << "controller" << std::setw(11) << "status";
+  // Errors (e_ss … max|e|) are in the row's unit, efforts (‖u‖, max|u|, TV) in its effort unit:
+  // rad and N·m for revolute joints, m and N (the contact force) for task axes.
+  out << std::left << std::setw(8) << "joint" << std::setw(20) << "controller" << std::setw(11) << "status"
+      << std::setw(9) << "units";
   for (const auto& c : cols) out << std::right << std::setw(12) << c.title;
   out << "\n";
   const auto& runs = doc.at("runs");
   if (runs.empty()) return;
-  const std::size_t nj = runs[0].at("joints").size();
-  for (std::size_t j = 0; j < nj; ++j) {
-    for (const auto& r : runs) {
-      const auto& jm = r.at("joints").at(j);
-      out << std::left << std::setw(8) << jm.value("name", "") << std::setw(18) << r.value("controller", "")
-          << std::setw(11) << r.value("status", "");
-      for (const auto& c : cols) out << std::right << std::setw(12) << cell(jm.at("metrics").at(c.key));
-      out << "\n";
+  auto rows = [&](const char* key) {
+    const std::size_t n = runs[0].value(key, nlohmann::json::array()).size();
+    for (std::size_t j = 0; j < n; ++j) {
+      for (const auto& r : runs) {
+        const auto& jm = r.at(key).at(j);
+        const std::string units = jm.value("unit", "") + "," + jm.value("effort_unit", "");
+        // Column widths count bytes; the units hold one multi-byte character at most (N·m).
+        const int unitWidth = 9 + (units.find("·") != std::string::npos ? 1 : 0);
+        out << std::left << std::setw(8) << jm.value("name", "") << std::setw(20)
+            << rowController(r) << std::setw(11)
+            << r.value("status", "") << std::setw(unitWidth) << units;
+        for (const auto& c : cols) out << std::right << std::setw(12) << cell(jm.at("metrics").value(c.key, nlohmann::json()));
+        out << "\n";
+      }
     }
-  }
+  };
+  rows("joints");
+  rows("axes");
   for (const auto& r : runs) {
+    for (const auto& note : r.value("notes", nlohmann::json::array())) out << "note: " << note.get<std::string>() << "\n";
     const std::string status = r.value("status", "");
     if (status != "completed")
       out << r.value("controller", "") << ": " << status << " at t = " << r.value("t_end", 0.0) << " s ("

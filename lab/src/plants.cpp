@@ -239,15 +239,19 @@ sim::SensingConfig buildSensing(const Scenario& s, std::uint64_t seed) {
 sim::JointSpaceReference buildReference(const Scenario& s) {
   const std::string w = "scenario '" + s.id + "'.reference";
   const json& r = require(s.raw, "reference", "scenario '" + s.id + "'");
-  const json& joints = r.is_object() ? require(r, "joints", w) : r;
-  if (!joints.is_array() || joints.size() != static_cast<std::size_t>(s.dof))
-    throw ScenarioError(w + ": expected one term list per joint (" + std::to_string(s.dof) + ")");
+  const bool task = s.referenceSpace == ctrl::ReferenceSpace::task;
+  const char* key = task ? "axes" : "joints";
+  const json& joints = r.is_object() ? require(r, key, w) : r;
+  const std::size_t expected = task ? s.axisNames.size() : static_cast<std::size_t>(s.dof);
+  if (!joints.is_array() || joints.size() != expected)
+    throw ScenarioError(w + (task ? ": expected one term list per task axis (x, y, z: 3)"
+                                  : ": expected one term list per joint (" + std::to_string(s.dof) + ")"));
   std::vector<sim::JointReference> out;
   for (std::size_t i = 0; i < joints.size(); ++i) {
     sim::JointReference jr;
     const json& terms = joints[i].is_array() ? joints[i] : json::array({joints[i]});
     for (std::size_t k = 0; k < terms.size(); ++k) {
-      const std::string wt = w + ".joints[" + std::to_string(i) + "][" + std::to_string(k) + "]";
+      const std::string wt = w + "." + key + "[" + std::to_string(i) + "][" + std::to_string(k) + "]";
       const json& t = terms[k];
       if (t.is_number()) {
         jr.terms.push_back({sim::ReferenceTerm::Kind::constant, t.get<double>(), 0, 0, 0});

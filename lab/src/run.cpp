@@ -2,6 +2,7 @@
 
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/lab/json_util.hpp"
+#include "robustlab/lab/numbers.hpp"
 #include "robustlab/lab/output.hpp"
 #include "robustlab/lab/plants.hpp"
 
@@ -26,29 +27,80 @@ const char* toString(RunStatus s) {
 Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
   Experiment e;
   e.scenario = &s;
-  e.controllerId = opt.controller.empty() ? s.controllers.front().id : opt.controller;
+  const ComparedController* preset = nullptr;
+  if (!opt.variant.empty()) {
+    preset = s.findVariant(opt.variant);
+    if (!preset) {
+      std::vector<std::string> keys;
+      std::string list;
+      for (const auto& c : s.controllers) {
+        keys.push_back(c.variant);
+        list += (list.empty() ? "" : ", ") + c.variant;
+      }
+      throw ScenarioError("scenario '" + s.id + "' has no variant '" + opt.variant + "'; allowed: " + list, keys);
+    }
+    if (!opt.controller.empty() && opt.controller != preset->id)
+      throw ScenarioError("variant '" + opt.variant + "' of scenario '" + s.id + "' runs controller '" + preset->id +
+                          "', not '" + opt.controller + "'");
+  }
+  e.controllerId = preset ? preset->id : opt.controller.empty() ? s.controllers.front().id : opt.controller;
+  if (!preset) preset = s.findController(e.controllerId);
+  if (preset) e.variant = preset->variant;
   const auto* entry = ctrl::findController(e.controllerId);
   if (!entry) {
     std::string list;
     for (const auto& id : ctrl::controllerIds()) list += (list.empty() ? "" : ", ") + id;
     throw ScenarioError("unknown controller '" + e.controllerId + "'; allowed: " + list, ctrl::controllerIds());
   }
-  e.duration = opt.duration.value_or(s.duration);
-  if (!(e.duration > 0) || e.duration > 3600)
-    throw ScenarioError("duration " + std::to_string(e.duration) + " s is out of range; allowed: (0, 3600] s");
+  // A controller tracks either joint or task-space references: pair it only with presets of its space.
+  if (entry->info.reference != s.referenceSpace) {
+    const bool task = s.referenceSpace == ctrl::ReferenceSpace::task;
+    std::vector<std::string> fit;
+    std::string list;
+    for (const auto& id : ctrl::controllerIds())
+      if (ctrl::findController(id)->info.reference == s.referenceSpace) {
+        fit.push_back(id);
+        list += (list.empty() ? "" : ", ") + id;
+      }
+    throw ScenarioError("controller '" + e.controllerId + "' tracks " + (task ? "joint" : "task-space") +
+                            " references, but scenario '" + s.id + "' gives a " + (task ? "task-space (x_d)" : "joint (q_d)") +
+                            " reference; allowed: " + list,
+                        fit);
+  }
+  // Whole control periods: a duration between two is rounded, and the run says so.
+  const double asked = opt.duration.value_or(s.duration);
+  controlSteps(s, asked, &e.duration);
+  if (std::abs(e.duration - asked) > 1e-9 * asked)
+    e.notes.push_back("duration " + lab::numparse::format(asked) + " s is not a whole number of control periods (Ts = " +
+                      lab::numparse::format(s.controlPeriod) + " s): running " + lab::numparse::format(e.duration) + " s (" +
+                      std::to_string(std::llround(e.duration / s.controlPeriod)) + " periods)");
   e.seed = opt.seed.value_or(static_cast<std::uint64_t>(numberOr(s.raw, "seed", 1, "scenario")));
 
-  auto built = buildPlant(s, opt.idealPlant, entry->info.command);
+  PlantBuild built;
+  try {
+    built = buildPlant(s, opt.idealPlant, entry->info.command);
+  } catch (const std::invalid_argument& ex) {
+    throw ScenarioError("scenario '" + s.id + "'.plant: " + ex.what());
+  }
   e.plant = std::move(built.plant);
   auto sensing = buildSensing(s, e.seed);
   if (opt.idealPlant) sensing.noise = 0;
   e.sensor = std::make_unique<sim::Sensor>(s.dof, s.controlPeriod, sensing);
-  e.reference = std::make_unique<sim::JointSpaceReference>(buildReference(s));
+  if (s.referenceSpace == ctrl::ReferenceSpace::task) {
+    e.taskReference = std::make_unique<sim::JointSpaceReference>(buildReference(s));
+    e.kinematicsModel = buildModel(s.raw.at("plant"), "scenario '" + s.id + "'.plant");
+    e.kinematics = dynamic_cast<const sim::TaskSpaceModel*>(e.kinematicsModel.get());
+    if (!e.kinematics || e.kinematics->taskDim() != static_cast<int>(s.axisNames.size()))
+      throw ScenarioError("scenario '" + s.id + "': a task-space reference needs a plant model with tool kinematics; "
+                          "allowed models: cool3, cool7", {"cool3", "cool7"});
+  } else {
+    e.reference = std::make_unique<sim::JointSpaceReference>(buildReference(s));
+  }
   if (s.raw.contains("bounds")) e.stateBound = numberOr(s.raw.at("bounds"), "state", 1e6, "scenario.bounds");
 
   // Parameters: controller defaults < the scenario's gains < the request's.
   ctrl::ParamValues params;
-  if (const auto* cc = s.findController(e.controllerId)) params = cc->params;
+  if (preset) params = preset->params;
   if (auto err = ctrl::validate(entry->info.params, s.dof, opt.params)) throw ScenarioError(err->message, err->allowed);
   for (const auto& [k, v] : opt.params) params[k] = v;
   ctrl::ControllerContext ctx{s.dof, s.controlPeriod, built.nominal, e.plant->torqueLimit()};
@@ -66,7 +118,7 @@ Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
     const std::string w = "scenario '" + s.id + "'.initial";
     if (init.contains("q")) e.q0 = Eigen::Map<const sim::Vec>(perJoint(init.at("q"), s.dof, w + ".q").data(), s.dof);
     if (init.contains("qd")) e.qd0 = Eigen::Map<const sim::Vec>(perJoint(init.at("qd"), s.dof, w + ".qd").data(), s.dof);
-    if (init.value("relative_to_reference", false)) {
+    if (init.value("relative_to_reference", false) && e.reference) {
       sim::ReferenceSample r(s.dof);
       e.reference->evaluate(0.0, r);
       e.q0 += r.q;
@@ -79,6 +131,7 @@ Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
 std::vector<Channel> channelLayout(const Experiment& e) {
   const int n = e.plant->dof();
   const auto names = e.scenario ? e.scenario->jointNames : e.plant->jointNames();
+  const bool task = e.taskReference != nullptr;
   std::vector<Channel> ch;
   ch.push_back({"t", "s", "time", -1, "time"});
   // Units: prismatic joints (the cart) in m and N, revolute in rad and N·m.
@@ -87,9 +140,21 @@ std::vector<Channel> channelLayout(const Experiment& e) {
   for (int i = 0; i < n; ++i) {
     const auto& jn = names[static_cast<std::size_t>(i)];
     ch.push_back({sim::indexedName("q", i + 1), posUnit(i), "q", i, "measured position " + jn});
-    ch.push_back({sim::indexedName("qd", i + 1), posUnit(i), "q_d", i, "reference q_d " + jn});
-    ch.push_back({sim::indexedName("e", i + 1), posUnit(i), "e", i, "error e = q − q_d " + jn});
+    if (!task) {
+      ch.push_back({sim::indexedName("qd", i + 1), posUnit(i), "q_d", i, "reference q_d " + jn});
+      ch.push_back({sim::indexedName("e", i + 1), posUnit(i), "e", i, "error e = q − q_d " + jn});
+    }
     ch.push_back({sim::indexedName("tau", i + 1), forceUnit(i), "tau", i, "applied torque " + jn});
+  }
+  if (task) {
+    const auto& axes = e.scenario->axisNames;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      const int ai = static_cast<int>(a);
+      ch.push_back({sim::indexedName("x", ai + 1), "m", "x", ai, "tool position " + axes[a]});
+      ch.push_back({sim::indexedName("xd", ai + 1), "m", "x_d", ai, "task reference x_d " + axes[a]});
+      ch.push_back({sim::indexedName("ex", ai + 1), "m", "e_x", ai, "task error e_x = x − x_d " + axes[a]});
+      ch.push_back({sim::indexedName("f", ai + 1), "N", "force", ai, "contact force F_e " + axes[a]});
+    }
   }
   for (const auto& sig : e.controller->signals()) ch.push_back({sig.name, sig.unit, "signal", sig.joint, sig.description});
   for (int i = 0; i < n; ++i) {
@@ -97,7 +162,7 @@ std::vector<Channel> channelLayout(const Experiment& e) {
     ch.push_back({sim::indexedName("q_true", i + 1), posUnit(i), "q_true", i, "true position " + jn});
     ch.push_back({sim::indexedName("dq", i + 1), posUnit(i) + "/s", "dq", i, "velocity estimate " + jn});
     ch.push_back({sim::indexedName("dq_true", i + 1), posUnit(i) + "/s", "dq_true", i, "true velocity " + jn});
-    ch.push_back({sim::indexedName("dqd", i + 1), posUnit(i) + "/s", "dq_d", i, "reference velocity " + jn});
+    if (!task) ch.push_back({sim::indexedName("dqd", i + 1), posUnit(i) + "/s", "dq_d", i, "reference velocity " + jn});
   }
   return ch;
 }
@@ -114,7 +179,10 @@ Run::Run(Experiment experiment)
       n_(exp_.plant->dof()),
       Ts_(exp_.plant->controlPeriod()),
       totalSteps_(stepsFor(exp_)),
-      ref_(n_) {
+      ref_(n_),
+      taskRef_(exp_.taskReference ? exp_.taskReference->dof() : 0),
+      task_(exp_.taskReference != nullptr) {
+  for (int i = 0; i < n_; ++i) tauColumn_.push_back(static_cast<std::size_t>(recorder_.channelIndex(sim::indexedName("tau", i + 1))));
   meas_.q = meas_.qd = meas_.qdd = sim::Vec::Zero(n_);
   tau_ = tauPrev_ = e_ = sim::Vec::Zero(n_);
   signals_.assign(exp_.controller->signals().size(), 0.0);
@@ -177,9 +245,11 @@ bool Run::step() noexcept {
   auto& plant = *exp_.plant;
   if (plant.measuresItself()) exp_.sensor->measureReading(plant.q(), plant.qd(), meas_);
   else exp_.sensor->measure(plant.q(), plant.qd(), meas_);
-  exp_.reference->evaluate(t, ref_);
+  if (task_) exp_.taskReference->evaluate(t, taskRef_);
+  else exp_.reference->evaluate(t, ref_);
+  const sim::Vec& force = plant.contactForce();
   const ctrl::ControlInput in{t, meas_.q, meas_.qd, meas_.qdd, ref_.q, ref_.qd, ref_.qdd, ref_.qddd, tauPrev_,
-                              plant.contactForce()};
+                              force, task_ ? &taskRef_ : nullptr};
   if (!started_) {
     exp_.controller->reset(in);
     started_ = true;
@@ -194,21 +264,34 @@ bool Run::step() noexcept {
     row[c++] = t;
     for (int i = 0; i < n_; ++i) {
       row[c++] = meas_.q[i];
-      row[c++] = ref_.q[i];
-      row[c++] = meas_.q[i] - ref_.q[i];
+      if (!task_) {
+        row[c++] = ref_.q[i];
+        row[c++] = meas_.q[i] - ref_.q[i];
+      }
       row[c++] = 0.0;  // tau, below
+    }
+    if (task_) {
+      // The tool position from the measured q (what the controller sees), x_d, e_x and the contact force.
+      Eigen::Vector3d x;
+      exp_.kinematics->toolPosition(meas_.q, x);
+      for (int a = 0; a < taskRef_.q.size(); ++a) {
+        row[c++] = x[a];
+        row[c++] = taskRef_.q[a];
+        row[c++] = x[a] - taskRef_.q[a];
+        row[c++] = a < force.size() ? force[a] : 0.0;
+      }
     }
     for (double v : signals_) row[c++] = v;
     for (int i = 0; i < n_; ++i) {
       row[c++] = plant.q()[i];
       row[c++] = meas_.qd[i];
       row[c++] = plant.qd()[i];
-      row[c++] = ref_.qd[i];
+      if (!task_) row[c++] = ref_.qd[i];
     }
   }
   auto fillTorque = [&](const sim::Vec& tau) {
     if (!haveRow) return;
-    for (int i = 0; i < n_; ++i) row[static_cast<std::size_t>(1 + 4 * i + 3)] = tau[i];
+    for (int i = 0; i < n_; ++i) row[tauColumn_[static_cast<std::size_t>(i)]] = tau[i];
   };
 
   if (cs != ctrl::ControlStatus::ok || !tau_.allFinite()) {
@@ -255,6 +338,13 @@ const RunEnd& Run::runToEnd() noexcept {
   return end_;
 }
 
+namespace {
+std::vector<double> channel(const Recorder& rec, const std::string& name) {
+  const int c = rec.channelIndex(name);
+  return c < 0 ? std::vector<double>{} : rec.column(static_cast<std::size_t>(c));
+}
+}  // namespace
+
 std::vector<JointMetrics> runMetrics(const Run& run) {
   const auto& rec = run.recorder();
   const auto& e = run.experiment();
@@ -262,11 +352,24 @@ std::vector<JointMetrics> runMetrics(const Run& run) {
   const auto t = rec.column(0);
   const MetricsConfig cfg = e.scenario ? e.scenario->metrics : MetricsConfig{};
   for (int i = 0; i < e.plant->dof(); ++i) {
-    const auto base = static_cast<std::size_t>(1 + 4 * i);
-    const auto q = rec.column(base), qd = rec.column(base + 1), err = rec.column(base + 2), tau = rec.column(base + 3);
+    const auto tau = channel(rec, sim::indexedName("tau", i + 1));
     MetricInput in;
     in.t = t;
     in.u = tau;
+    if (!e.reference) {
+      // Task-space run: the joints have no reference; only the effort metrics are defined.
+      const std::vector<double> zero(t.size(), 0.0);
+      MetricsConfig tracking = cfg;
+      tracking.task = TaskKind::tracking;
+      in.y = zero;
+      in.ref = zero;
+      JointMetrics m = computeMetrics(in, tracking);
+      for (Metric* p : errorMetrics(m)) *p = Metric::none("task-space reference: the errors are per axis (x, y, z)");
+      out.push_back(m);
+      continue;
+    }
+    const auto q = channel(rec, sim::indexedName("q", i + 1)), qd = channel(rec, sim::indexedName("qd", i + 1)),
+               err = channel(rec, sim::indexedName("e", i + 1));
     in.ref = qd;
     if (cfg.task == TaskKind::step) {
       in.y = q;
@@ -280,12 +383,51 @@ std::vector<JointMetrics> runMetrics(const Run& run) {
   return out;
 }
 
+std::vector<JointMetrics> taskMetrics(const Run& run) {
+  const auto& rec = run.recorder();
+  const auto& e = run.experiment();
+  std::vector<JointMetrics> out;
+  if (!e.taskReference) return out;
+  const auto t = rec.column(0);
+  MetricsConfig cfg = e.scenario ? e.scenario->metrics : MetricsConfig{};
+  // Step tasks are defined on joint outputs against a final value; per axis the error e_x is what is measured.
+  cfg.task = TaskKind::tracking;
+  for (int a = 0; a < e.taskReference->dof(); ++a) {
+    const auto ex = channel(rec, sim::indexedName("ex", a + 1)), f = channel(rec, sim::indexedName("f", a + 1));
+    MetricInput in;
+    in.t = t;
+    in.y = ex;
+    in.ref = ex;  // unused by tracking tasks
+    in.u = f;     // the axis's "effort" is the contact force
+    out.push_back(computeMetrics(in, cfg));
+  }
+  return out;
+}
+
 json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   const auto& e = run.experiment();
   json joints = json::array();
   const auto names = e.scenario ? e.scenario->jointNames : e.plant->jointNames();
-  for (std::size_t i = 0; i < metrics.size(); ++i)
-    joints.push_back({{"name", names[i]}, {"metrics", toJson(metrics[i])}, {"reasons", reasonsJson(metrics[i])}});
+  for (std::size_t i = 0; i < metrics.size(); ++i) {
+    const std::string unit = names[i] == "y" ? "m" : "rad", effort = names[i] == "y" ? "N" : "N·m";
+    joints.push_back({{"name", names[i]},
+                      {"space", "joint"},
+                      {"unit", unit},
+                      {"effort_unit", effort},
+                      {"metrics", toJson(metrics[i])},
+                      {"reasons", reasonsJson(metrics[i])}});
+  }
+  json axes = json::array();
+  if (e.taskReference) {
+    const auto am = taskMetrics(run);
+    for (std::size_t a = 0; a < am.size(); ++a)
+      axes.push_back({{"name", e.scenario->axisNames[a]},
+                      {"space", "task"},
+                      {"unit", "m"},
+                      {"effort_unit", "N"},
+                      {"metrics", toJson(am[a])},
+                      {"reasons", reasonsJson(am[a])}});
+  }
   const json conds = conditionsJson(e.controller->conditions());
   json events = json::array();
   const auto& specs = e.controller->info().params;
@@ -298,15 +440,19 @@ json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   }
   const auto& end = run.end();
   json j = {{"controller", e.controllerId},
+            {"variant", e.variant},
             {"status", toString(run.status())},
             {"t_end", end.t},
             {"cause", std::string(end.cause)},
             {"seed", e.seed},
             {"duration", e.duration},
+            {"notes", e.notes},
             {"params", e.controller->params()},
             {"conditions", conds},
             {"events", events},
+            {"reference_space", e.taskReference ? "task" : "joint"},
             {"joints", joints}};
+  if (e.taskReference) j["axes"] = axes;
   return j;
 }
 

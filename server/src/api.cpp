@@ -2,6 +2,7 @@
 
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/hardware/backend.hpp"
+#include "robustlab/lab/numbers.hpp"
 #include "robustlab/lab/output.hpp"
 #include "robustlab/server/api_error.hpp"
 #include "robustlab/server/frames.hpp"
@@ -78,36 +79,39 @@ long long parseId(const std::string& s) {
   return v;
 }
 
+// Query numbers through the shared parser (lab/numbers.hpp, as labctl): decimal
+// only, the value echoed as sent; out_of_range and wrong_type told apart.
 long long intParam(const Query& q, const std::string& name, long long fallback, long long lo, long long hi) {
   auto it = q.find(name);
   if (it == q.end() || it->second.empty()) return fallback;
-  long long v = 0;
-  const auto& s = it->second;
-  const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (res.ec != std::errc() || res.ptr != s.data() + s.size())
-    throw ApiError(400, "wrong_type", "query parameter '" + name + "'='" + s + "' is not an integer");
-  if (v < lo || v > hi)
-    throw ApiError(400, "out_of_range",
-                   "query parameter '" + name + "'=" + s + " is out of range; allowed: [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
-  return v;
+  try {
+    return lab::numparse::toInt(it->second, "query parameter '" + name + "' =", lo, hi);
+  } catch (const lab::numparse::NumberError& e) {
+    throw ApiError(400, e.kind() == lab::numparse::Error::out_of_range ? "out_of_range" : "wrong_type", e.what());
+  }
 }
 
 std::optional<double> numberParam(const Query& q, const std::string& name) {
   auto it = q.find(name);
   if (it == q.end() || it->second.empty()) return std::nullopt;
-  double v = 0;
-  const auto& s = it->second;
-  const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (res.ec != std::errc() || res.ptr != s.data() + s.size() || !std::isfinite(v))
-    throw ApiError(400, "wrong_type", "query parameter '" + name + "'='" + s + "' is not a finite number");
-  return v;
+  try {
+    return lab::numparse::toDouble(it->second, "query parameter '" + name + "' =");
+  } catch (const lab::numparse::NumberError& e) {
+    throw ApiError(400, e.kind() == lab::numparse::Error::out_of_range ? "out_of_range" : "wrong_type", e.what());
+  }
 }
 
 json parseBody(const std::string& body) {
-  json j = json::parse(body, nullptr, false);
-  if (j.is_discarded())
+  json j;
+  try {
+    j = json::parse(body);
+  } catch (const json::out_of_range& e) {
+    // A number beyond the double range (1e400): out of range, not "not JSON".
+    throw ApiError(400, "out_of_range", std::string("the request body holds a number beyond the double range (") +
+                                            e.what() + "); allowed: magnitudes up to 1.8e308");
+  } catch (const json::exception&) {
     throw ApiError(400, "bad_json", "the request body is not valid JSON; send an object like {\"scenario\": \"ch2-regulation\"}");
+  }
   if (!j.is_object())
     throw ApiError(400, "bad_request", std::string("the request body must be a JSON object, got ") + j.type_name());
   return j;
@@ -158,6 +162,9 @@ ctrl::ParamValues parseParams(const json& j, const std::string& where) {
 
 const ctrl::ControllerEntry& controllerOf(const lab::Scenario& s, const json& body) {
   std::string id = s.controllers.empty() ? std::string() : s.controllers.front().id;
+  // A preset entry named by its variant key runs that entry's controller.
+  if (body.contains("variant") && body["variant"].is_string())
+    if (const auto* v = s.findVariant(body["variant"].get<std::string>())) id = v->id;
   if (body.contains("controller")) {
     if (!body["controller"].is_string())
       throw ApiError(400, "wrong_type", std::string("'controller' must be a string, got ") + body["controller"].type_name());
@@ -550,15 +557,19 @@ Response Api::route(const Request& req, const std::string& path, const Query& qu
     need({"GET", "POST"});
     if (m == "POST") {
       const json body = parseBody(req.body);
-      checkKeys(body, {"scenario", "controller", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
+      checkKeys(body, {"scenario", "controller", "variant", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
       lab::RunOptions opt;
       if (body.contains("duration")) {
         if (!body["duration"].is_number())
           throw ApiError(400, "wrong_type", std::string("'duration' must be a number (s), got ") + body["duration"].type_name());
-        const double d = body["duration"].get<double>();
-        if (!(d > 0) || d > 3600)
-          throw ApiError(400, "out_of_range", "duration " + lab::formatNumber(d) + " s is out of range; allowed: (0, 3600] s");
-        opt.duration = d;
+        // The range (at least one control period, whole periods, ≤ 3600 s, the step counts) is the
+        // preset's, checked by lab::buildExperiment like labctl's --duration.
+        opt.duration = body["duration"].get<double>();
+      }
+      if (body.contains("variant")) {
+        if (!body["variant"].is_string())
+          throw ApiError(400, "wrong_type", "'variant' must be a string (a preset entry's variant key)");
+        opt.variant = body["variant"].get<std::string>();
       }
       if (body.contains("seed")) {
         if (!body["seed"].is_number_unsigned())

@@ -242,7 +242,9 @@ void RunManager::finalize(LiveRun& r) {
   f.cause = run.end().cause;
   f.rows = static_cast<long long>(run.recorder().published());
   f.events = doc.at("events");
+  // One entry per joint, then (task-space runs) per axis; each names its space and units.
   f.metrics = doc.at("joints");
+  for (const auto& axis : doc.value("axes", json::array())) f.metrics.push_back(axis);
   r.final_ = std::move(f);
   r.ended_.store(true, std::memory_order_release);
 }

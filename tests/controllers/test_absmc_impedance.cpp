@@ -26,10 +26,16 @@ rl::ctrl::ControllerContext context() {
   return ctx;
 }
 
+// The joint reference slots stay zero: the controller reads the task
+// reference (x_d, ẋ_d, ẍ_d) from ControlInput::task.
 struct Inputs {
-  Vec q = Vec::Zero(3), qd = Vec::Zero(3), qdd = Vec::Zero(3), xd = Vec::Zero(3), xdd = Vec::Zero(3),
-      xddd = Vec::Zero(3), xdddd = Vec::Zero(3), tauPrev = Vec::Zero(3), F = Vec::Zero(3);
-  ControlInput in(double t) const { return {t, q, qd, qdd, xd, xdd, xddd, xdddd, tauPrev, F}; }
+  Vec q = Vec::Zero(3), qd = Vec::Zero(3), qdd = Vec::Zero(3), zero = Vec::Zero(3), tauPrev = Vec::Zero(3),
+      F = Vec::Zero(3);
+  rl::sim::ReferenceSample task{3};
+  Vec& xd = task.q;     // x_d
+  Vec& xdd = task.qd;   // ẋ_d
+  Vec& xddd = task.qdd; // ẍ_d
+  ControlInput in(double t) const { return {t, q, qd, qdd, zero, zero, zero, zero, tauPrev, F, &task}; }
 };
 
 TEST(AbsmcImpedanceLaw, FirstStepMatchesEquation376) {
@@ -67,6 +73,54 @@ TEST(AbsmcImpedanceLaw, FirstStepMatchesEquation376) {
   const Eigen::Vector3d Fc = M * xddt + CT * xdt + Jinv.transpose() * d->G - W.cwiseProduct(s);
   const Eigen::Vector3d expected = J.transpose() * Fc;
   EXPECT_LT((tau - expected).norm(), 1e-9 * expected.norm());
+}
+
+// Issue 17 #2: M_d must enter the torque. The force terms of ẍ_t (3.68) and
+// ẋ_t (3.69) are M_d⁻¹ F_e and M_d⁻¹ ∫F_e (k_f = M_d⁻¹), so that ṡ = 0 is the
+// impedance (3.48) with the declared M_d; with k_f = 1 the loop realised
+// M_d = 1 kg whatever M_d said.
+TEST(AbsmcImpedanceLaw, DesiredInertiaEntersTheForceTerms) {
+  const auto ctx = context();
+  Inputs u;
+  u.q << 0.3, 0.6, 0.5;
+  u.qd << 0.1, -0.2, 0.3;
+  const auto* task = dynamic_cast<const rl::sim::TaskSpaceModel*>(ctx.nominal.get());
+  Eigen::Vector3d x;
+  task->toolPosition(u.q, x);
+  u.xd = x;
+  u.F << 3, 0, -5;
+  rl::sim::Mat J(3, 3);
+  task->toolJacobian(u.q, J);
+  const Eigen::Vector3d MT(2.5, 2.5, 10);
+  auto torque = [&](double md, int steps) {
+    AbsmcImpedance c(ctx);
+    c.apply({{"Md", {md}}, {"Gamma", {1e-9}}});  // k̂ stays ≈ 0: the switching term does not mask the difference
+    c.reset(u.in(0));
+    Vec tau(3);
+    std::vector<double> sig(c.signals().size());
+    for (int k = 0; k < steps; ++k) EXPECT_EQ(c.compute(u.in(k * ctx.controlPeriod), tau, sig), rl::ctrl::ControlStatus::ok);
+    return Vec(tau);
+  };
+  // First step (∫F_e = 0): τ(M_d) − τ(M_d') = Jᵀ M_T (1/M_d' − 1/M_d) F_e through ẍ_t.
+  const Vec d = torque(0.2, 1) - torque(1.0, 1);
+  const Eigen::Vector3d expected = J.transpose() * (MT.asDiagonal() * ((1.0 / 1.0 - 1.0 / 0.2) * u.F.head<3>()));
+  EXPECT_LT((d - expected).norm(), 1e-6 * expected.norm()) << d.transpose() << " vs " << expected.transpose();
+  // The reported B_d, K_d follow from the same M_d: B_d = M_d (c1 + c2).
+  AbsmcImpedance c(ctx);
+  c.apply({{"Md", {0.5}}});
+  c.reset(u.in(0));
+  Vec tau(3);
+  std::vector<double> sig(c.signals().size());
+  c.compute(u.in(0), tau, sig);
+  const auto names = c.signals();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i].name == "bd_y") {
+      EXPECT_NEAR(sig[i], 0.5 * (40 + 40), 1e-12);
+    }
+  }
+  // No task reference: a fault, never a silent use of the joint slots.
+  const ControlInput none{0, u.q, u.qd, u.qdd, u.zero, u.zero, u.zero, u.zero, u.tauPrev, u.F};
+  EXPECT_EQ(c.compute(none, tau, sig), rl::ctrl::ControlStatus::fault);
 }
 
 TEST(AbsmcImpedanceLaw, VariableC2DropsInContactOnly) {

@@ -19,18 +19,19 @@ struct ImpedanceRun {
   rl::lab::RunStatus status{};
 };
 
-ImpedanceRun runImpedance(double variableC2) {
+ImpedanceRun runImpedance(const std::string& variant) {
   rl::lab::ScenarioLibrary lib;
   rl::lab::RunOptions opt;
-  opt.params["variable_c2"] = {variableC2};
+  opt.variant = variant;
   rl::lab::Run run(rl::lab::buildExperiment(lib.get("ch3-impedance"), opt));
   run.runToEnd();
   ImpedanceRun out;
   out.status = run.end().status;
   const auto& rec = run.recorder();
-  const auto fz = rec.column(static_cast<std::size_t>(rec.channelIndex("Fe_z")));
-  const auto ey = rec.column(static_cast<std::size_t>(rec.channelIndex("ey")));
-  const auto ex = rec.column(static_cast<std::size_t>(rec.channelIndex("ex")));
+  // The task-space channels: f3 = F_e,z, ex2 = e_y, ex1 = e_x.
+  const auto fz = rec.column(static_cast<std::size_t>(rec.channelIndex("f3")));
+  const auto ey = rec.column(static_cast<std::size_t>(rec.channelIndex("ex2")));
+  const auto ex = rec.column(static_cast<std::size_t>(rec.channelIndex("ex1")));
   for (double f : fz) out.peakFz = std::max(out.peakFz, std::abs(f));
   for (std::size_t i = 0; i < ey.size(); ++i) {
     out.rmsEy += ey[i] * ey[i];
@@ -42,8 +43,8 @@ ImpedanceRun runImpedance(double variableC2) {
 }
 
 TEST(ReproCh3Impedance, VariableC2LowersPeakContactForce) {
-  const ImpedanceRun variable = runImpedance(1.0);
-  const ImpedanceRun constant = runImpedance(0.0);
+  const ImpedanceRun variable = runImpedance("variable_c2");
+  const ImpedanceRun constant = runImpedance("constant_c2");
   ASSERT_EQ(variable.status, rl::lab::RunStatus::completed);
   ASSERT_EQ(constant.status, rl::lab::RunStatus::completed);
   ASSERT_GT(constant.peakFz, 10.0) << "the tool must hit the z wall";

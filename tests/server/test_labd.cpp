@@ -102,6 +102,24 @@ TEST(LabdApi, CatalogueAndErrors) {
   auto json400 = request(p, http::verb::post, "/api/runs", "{\"scenario\":");
   EXPECT_EQ(json400.status, 400);
   EXPECT_EQ(json400.j()["error"], "bad_json");
+  // Issue 17 #6: the API's numbers through the shared parser and the preset's bounds.
+  auto overflow = request(p, http::verb::post, "/api/runs", "{\"scenario\": \"" + std::string(kScenario) + "\", \"duration\": 1e400}");
+  EXPECT_EQ(overflow.status, 400);
+  EXPECT_EQ(overflow.j()["error"], "out_of_range") << overflow.body;
+  EXPECT_NE(overflow.j()["detail"].get<std::string>().find("1e400"), std::string::npos) << overflow.body;
+  auto tiny = post(p, "/api/runs", {{"scenario", kScenario}, {"duration", 1e-9}});
+  EXPECT_EQ(tiny.status, 400);
+  EXPECT_NE(tiny.body.find("shorter than one control period"), std::string::npos) << tiny.body;
+  auto hexLimit = get(p, "/api/runs?limit=0x10");
+  EXPECT_EQ(hexLimit.status, 400);
+  EXPECT_EQ(hexLimit.j()["error"], "wrong_type") << hexLimit.body;
+  EXPECT_NE(hexLimit.body.find("'0x10' is not a number"), std::string::npos) << hexLimit.body;
+  auto bigLimit = get(p, "/api/runs?limit=501");
+  EXPECT_EQ(bigLimit.j()["error"], "out_of_range") << bigLimit.body;
+  EXPECT_NE(bigLimit.body.find("[1, 500]"), std::string::npos) << bigLimit.body;
+  auto badVariant = post(p, "/api/runs", {{"scenario", kScenario}, {"variant", "nope"}});
+  EXPECT_EQ(badVariant.status, 400);
+  EXPECT_NE(badVariant.body.find("no variant 'nope'"), std::string::npos) << badVariant.body;
   EXPECT_EQ(get(p, "/api/runs/12345").status, 404);
   EXPECT_EQ(get(p, "/api/runs/12345").j()["error"], "not_found");
   EXPECT_EQ(request(p, http::verb::put, "/api/runs").status, 405);

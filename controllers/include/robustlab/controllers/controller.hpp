@@ -12,6 +12,7 @@
 #include "robustlab/controllers/params.hpp"
 #include "robustlab/sim/model.hpp"
 #include "robustlab/sim/plant.hpp"
+#include "robustlab/sim/reference.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -38,7 +39,15 @@ struct ControlInput {
   const Vec& qddd_d;
   const Vec& tauPrev;   // torque applied during the previous period
   const Vec& contactForce;  // task-space contact force (empty if none)
+  // Task-space reference x_d, ẋ_d, ẍ_d, x⃛_d of a preset whose reference is in
+  // task space (nullptr otherwise; q_d… are then zero).
+  const sim::ReferenceSample* task = nullptr;
 };
+
+// Which reference a controller tracks: joint positions q_d or the tool's
+// task-space position x_d. The run loop pairs a controller only with presets
+// of its space.
+enum class ReferenceSpace : std::uint8_t { joint, task };
 
 enum class ControlStatus : std::uint8_t { ok, non_finite, fault };
 
@@ -78,6 +87,7 @@ struct ControllerInfo {
   std::vector<ParamSpec> params;
   // What compute() writes: joint torques, or servo goal positions.
   sim::CommandKind command = sim::CommandKind::torque;
+  ReferenceSpace reference = ReferenceSpace::joint;
 };
 
 class Controller {

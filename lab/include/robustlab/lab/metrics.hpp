@@ -28,10 +28,16 @@ struct Metric {
   static Metric none(std::string why) { return {std::nullopt, std::move(why)}; }
 };
 
+// Per joint (or per task axis): the transient and error metrics of SPEC 5 on
+// e (or q), e_peak = max |e| over the run (defined also when e(0) = 0, where
+// the transient metrics are not), and the effort metrics on u.
 struct JointMetrics {
   Metric rise_time, peak_time, overshoot, undershoot, undershoot_time, settling_time, e_ss, rmse, rmse_ss, masse,
-      u_norm, u_rms, u_max, tv;
+      e_peak, u_norm, u_rms, u_max, tv;
 };
+
+// The metrics computed on the error (all but the effort metrics u_*, tv).
+std::vector<Metric*> errorMetrics(JointMetrics& m);
 
 // Names in the order of the JSON output.
 const std::vector<std::string>& metricNames();

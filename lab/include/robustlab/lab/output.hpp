@@ -30,5 +30,8 @@ void printConditionWarnings(const nlohmann::json& run, std::ostream& out);
 
 // Thesis-style table of a compare/run JSON document (see runJson()).
 void printMetricsTable(const nlohmann::json& doc, std::ostream& out);
+// The same as a Markdown table (labctl compare --markdown; docs/reproduction's
+// generated tables).
+void printMetricsMarkdown(const nlohmann::json& doc, std::ostream& out);
 
 }  // namespace rl::lab

@@ -16,6 +16,7 @@
 #include "robustlab/sim/plant.hpp"
 #include "robustlab/sim/reference.hpp"
 #include "robustlab/sim/sensing.hpp"
+#include "robustlab/sim/task_space.hpp"
 
 #include <array>
 #include <atomic>
@@ -46,6 +47,9 @@ struct RunOptions {
   std::optional<std::uint64_t> seed;  // default: the scenario's
   ctrl::ParamValues params;           // over the scenario's gains for this controller
   std::string controller;             // default: the scenario's first
+  // The preset entry whose gains to start from (ComparedController::variant);
+  // default: the first entry of `controller`. Its controller must be `controller` when both are given.
+  std::string variant;
   // Run on the controller's nominal model: no parameter changes, friction,
   // disturbances or sensor noise (conformance and robustness tests, and users
   // who want the ideal case).
@@ -56,21 +60,36 @@ struct RunOptions {
 struct Experiment {
   const Scenario* scenario = nullptr;
   std::string controllerId;
+  std::string variant;  // the preset entry the gains came from ("" if none)
   std::unique_ptr<sim::Plant> plant;
   std::unique_ptr<sim::Sensor> sensor;
+  // Joint-space presets: q_d per joint. Task-space presets: nullptr, and
+  // taskReference is x_d per axis with `kinematics` (the plant model's tool
+  // kinematics) giving the recorded x = x(q) from the measured q.
   std::unique_ptr<sim::JointSpaceReference> reference;
+  std::unique_ptr<sim::JointSpaceReference> taskReference;
+  sim::ModelPtr kinematicsModel;
+  const sim::TaskSpaceModel* kinematics = nullptr;
   std::unique_ptr<ctrl::Controller> controller;
   sim::Vec q0, qd0;
   double duration = 0;
   std::uint64_t seed = 1;
   double stateBound = 1e6;
+  // What the run changed of the request and why (a duration rounded to whole
+  // control periods); printed by labctl as "note:" lines, in the run JSON as "notes".
+  std::vector<std::string> notes;
 };
 
 // Throws ScenarioError (unknown controller, bad parameter, …).
 Experiment buildExperiment(const Scenario& scenario, const RunOptions& options);
 
-// The channel layout of a run: t, per joint (q, qd, e, tau), the controller's
-// signals, then per joint q_true, dq, dq_true, dqd (q̇_d).
+// The channel layout of a run.
+//  Joint-space reference: t, per joint (q, qd, e, tau), the controller's
+//  signals, then per joint q_true, dq, dq_true, dqd (q̇_d).
+//  Task-space reference: t, per joint (q, tau), per axis (x, xd, ex, f: tool
+//  position, x_d, e_x = x − x_d in m, contact force in N; groups "x", "x_d",
+//  "e_x", "force", joint = the axis index), the signals, then per joint
+//  q_true, dq, dq_true.
 std::vector<Channel> channelLayout(const Experiment& e);
 
 struct RunEnd {
@@ -121,7 +140,9 @@ class Run {
   long long k_ = 0;
   bool started_ = false;
   sim::Measurement meas_;
-  sim::ReferenceSample ref_;
+  sim::ReferenceSample ref_, taskRef_;
+  bool task_ = false;
+  std::vector<std::size_t> tauColumn_;  // channel of tau_i
   sim::Vec tau_, tauPrev_, e_, empty_;
   std::vector<double> signals_;
   std::atomic<bool> stopRequested_{false};
@@ -144,10 +165,16 @@ class Run {
   std::atomic<std::size_t> eventsPublished_{0};
 };
 
-// Metrics of a finished (or partial) run, per joint.
+// Metrics of a finished (or partial) run, per joint. For a task-space run the
+// joints carry the control-effort metrics only (their error metrics are null
+// with the reason); taskMetrics() gives the error metrics per axis (m) with
+// the contact force as the axis's effort (N).
 std::vector<JointMetrics> runMetrics(const Run& run);
+std::vector<JointMetrics> taskMetrics(const Run& run);
 
-// JSON of one run as printed by `labctl run --json` and served by the API.
+// JSON of one run as printed by `labctl run --json` and served by the API:
+// "joints": [{name, unit, effort_unit, metrics, reasons}], and for task-space
+// runs "axes" of the same form (unit "m", effort_unit "N").
 nlohmann::json runJson(const Run& run, const std::vector<JointMetrics>& metrics);
 
 }  // namespace rl::lab

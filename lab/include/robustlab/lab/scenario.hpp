@@ -5,6 +5,7 @@
 // The format is documented in docs/scenarios.md.
 #pragma once
 
+#include "robustlab/controllers/controller.hpp"
 #include "robustlab/controllers/params.hpp"
 #include "robustlab/lab/metrics.hpp"
 
@@ -30,8 +31,28 @@ class ScenarioError : public std::runtime_error {
   std::vector<std::string> allowed_;
 };
 
+// Bounds a preset and a run request must respect, checked when a preset is
+// loaded and when a run is built (a typo such as dt = 1e-12 would otherwise
+// ask for 5e12 integration steps). Messages give the allowed range.
+struct RunBounds {
+  static constexpr double minTs = 1e-5, maxTs = 1.0;        // control period, s
+  static constexpr double minDt = 1e-6;                      // integration step, s (and ≤ Ts)
+  static constexpr double maxDuration = 3600;                // s
+  static constexpr long long maxControlSteps = 2'000'000;   // recorded samples of one run
+  static constexpr long long maxPlantSteps = 100'000'000;   // integration steps of one run
+};
+
+// The number of control periods of a run of `duration` s, checked against
+// RunBounds (≥ 1 period, ≤ 3600 s, the step counts). Throws ScenarioError.
+// `rounded` (optional) receives the duration actually run, steps · Ts.
+long long controlSteps(const struct Scenario& s, double duration, double* rounded = nullptr);
+
 struct ComparedController {
   std::string id;
+  // Distinguishes entries of one controller with different gains (e.g.
+  // "variable_c2" / "constant_c2" of ch3-impedance); defaults to the id and is
+  // unique within a preset.
+  std::string variant;
   ctrl::ParamValues params;  // the experiment's gains, over the controller defaults
   std::string label;         // e.g. "SMC (φ=50, k=200, W=100)"
 };
@@ -46,8 +67,15 @@ struct Scenario {
   std::vector<std::string> jointNames;
   MetricsConfig metrics;
   std::string plantType;  // "rigid_body", later "bullet", "servo", ...
+  double integrationStep = 0;  // dt, or the servo plant's substep
+  // "reference": {"space": "joint", "joints": [...]} (the default) or
+  // {"space": "task", "axes": [x terms, y terms, z terms]} (tool position x_d, m).
+  ctrl::ReferenceSpace referenceSpace = ctrl::ReferenceSpace::joint;
+  std::vector<std::string> axisNames;  // task references: "x", "y", "z"
 
+  // The first entry of controller `id`, or the entry with that variant key.
   const ComparedController* findController(const std::string& id) const;
+  const ComparedController* findVariant(const std::string& variant) const;
 };
 
 // Parses and validates one preset. Throws ScenarioError.
