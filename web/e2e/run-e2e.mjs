@@ -301,6 +301,26 @@ try {
     await page.waitForFunction(() => document.querySelectorAll('#conditions .cond').length > 0 && document.querySelectorAll('#conditions .cond[data-holds="false"]').length === 0, null, { timeout: 15000 });
   });
 
+  await step('the arm view: the COOL arm from its URDF, live pose, replay of a stored run synced to the plots', async () => {
+    await pick(page, 'ch2-cool-tracking', 'smc');
+    await page.check('#mode-fast');
+    await page.fill('#duration', '3');
+    await page.click('#start');
+    await page.waitForSelector('dialog[open], #runbar .badge[data-status="running"], #runbar .badge[data-status="completed"]');
+    if (await page.locator('dialog[open] [data-action="confirm"]').count()) await page.click('dialog[open] [data-action="confirm"]');
+    await page.waitForSelector('#metrics table[data-testid="metrics-table"]', { timeout: 30000 });
+    await page.waitForFunction(() => (document.querySelector('#arm-view canvas')?.dataset.pose ?? '').split(',').length === 3);
+    const end = await page.getAttribute('#arm-view canvas', 'data-pose');
+    await page.waitForSelector('#replay', { state: 'visible' });
+    await page.fill('#replay', '300');
+    await page.dispatchEvent('#replay', 'input');
+    await page.waitForFunction((e) => (document.querySelector('#arm-view canvas')?.dataset.pose ?? e) !== e, end);
+    const cur = Number(await page.getAttribute('#plots', 'data-cursor'));
+    assert(Math.abs(cur - 0.9) < 0.01, `the plots show the replay time at ${cur} s, expected 0.9`);
+    await page.fill('#replay', '1000');
+    await page.dispatchEvent('#replay', 'input');
+  });
+
   let run2 = 0;
   await step('finding 8: reopening a run restores it; "Run again" repeats it exactly', async () => {
     await pick(page, 'ch2-regulation', 'smc');

@@ -11,7 +11,7 @@ export type ToWorker =
   | { type: 'overview' }
   | { type: 'columns'; names: string[]; data: number[][] }
   | { type: 'close' }
-  | { type: 'frame'; seq: number; view: [number, number] | null; domain: [number, number]; plots: PlotRequest[]; xy: XYRequest[] };
+  | { type: 'frame'; seq: number; view: [number, number] | null; domain: [number, number]; plots: PlotRequest[]; xy: XYRequest[]; probe?: { channels: string[]; t: number | null } };
 
 export interface HeaderInfo {
   run: RunSummary;
@@ -31,4 +31,4 @@ export type FromWorker =
   | { type: 'ws-error' }
   | { type: 'stored'; channels: string[]; decimated: boolean; total: number; t: number }
   | { type: 'error'; message: string }
-  | { type: 'frame'; seq: number; range: [number, number]; samples: number; tLast: number; thinned: boolean; plots: PlotData[]; xy: XYData[] };
+  | { type: 'frame'; seq: number; range: [number, number]; samples: number; tLast: number; thinned: boolean; plots: PlotData[]; xy: XYData[]; probe: { t: number; values: number[] } | null };

@@ -56,3 +56,12 @@ describe('incremental per-plot min–max decimation (finding 7)', () => {
     expect(xy.x[xy.x.length - 1]).toBe(s.buf.last('y'));
   });
 });
+
+describe('probe for the arm view', () => {
+  it('reads the sample at or before a time, or the latest', () => {
+    const s = stream(100, 100, (t) => t * 10);
+    s.push(100);
+    expect(s.store.valuesAt(['y'], 0.0102)!.values[0]).toBeCloseTo(0.1, 12);
+    expect(s.store.valuesAt(['y'], null)!.t).toBeCloseTo(99 * 0.0005, 12);
+  });
+});

@@ -297,6 +297,20 @@ export class DecimationStore {
     return out;
   }
 
+  /** Values of `channels` at time t (the last sample at or before it), or the latest sample when t is null. */
+  valuesAt(channels: string[], t: number | null): { t: number; values: number[] } | null {
+    const buf = this.buf;
+    if (!buf || buf.length === 0) return null;
+    const tc = buf.column(0);
+    let i = tc.length - 1;
+    if (t !== null) {
+      i = lowerBound(tc, t, tc.length);
+      if (i >= tc.length || tc[i] > t) i--;
+      if (i < 0) i = 0;
+    }
+    return { t: tc[i], values: channels.map((c) => getter(buf, c)?.(i) ?? NaN) };
+  }
+
   /** Drops caches not used by the last `keep` requests. */
   prune(keep = 4): void {
     for (const [k, c] of this.caches) if (this.clock - c.usedAt > keep) this.caches.delete(k);

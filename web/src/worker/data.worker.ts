@@ -107,7 +107,8 @@ function frame(m: Extract<ToWorker, { type: 'frame' }>): void {
   }
   for (const p of xy) transfer.push(p.x.buffer, p.y.buffer);
   const buf = store.buf;
-  post({ type: 'frame', seq: m.seq, range, samples: buf?.length ?? 0, tLast: ext?.[1] ?? 0, thinned: (buf?.decimatedFrames ?? 0) > 0, plots, xy }, [...new Set(transfer)]);
+  const probe = m.probe ? store.valuesAt(m.probe.channels, m.probe.t) : null;
+  post({ type: 'frame', seq: m.seq, range, samples: buf?.length ?? 0, tLast: ext?.[1] ?? 0, thinned: (buf?.decimatedFrames ?? 0) > 0, plots, xy, probe }, [...new Set(transfer)]);
 }
 
 ctx.onmessage = (ev: MessageEvent<ToWorker>) => {

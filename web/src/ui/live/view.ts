@@ -13,6 +13,7 @@ import type { Channel, ConditionsResult, ControllerInfo, JointMetrics, RunDetail
 import { exportLinks, metricsTable } from '../common';
 import { clear, h, toast } from '../dom';
 import { confirmLiveChange, confirmStart } from './dialogs';
+import { ArmView } from '../arm/armview';
 import { PlotChooser } from '../plots/chooser';
 import { PlotGroup } from '../plots/group';
 import { RunBar } from '../runbar';
@@ -56,6 +57,8 @@ export class LiveView {
   private chooser = new PlotChooser();
   private choice: PlotChoice = parseChoice(null);
   private eventList = new EventList();
+  private arm = new ArmView();
+  private armScenario = '';
   private scenarioSel = h('select', { id: 'scenario', 'data-testid': 'scenario' });
   private scenarioInfo = h('div', { class: 'scenario-info' });
   private controllerSel = h('select', { id: 'controller', 'data-testid': 'controller' });
@@ -71,6 +74,8 @@ export class LiveView {
     this.plots = new PlotGroup(this.plotsEl);
     this.plots.onDraw = () => this.updateReadout();
     this.plots.onViewChange = (v) => this.refine(v);
+    this.plots.onProbe = (p) => this.arm.update(p.values);
+    this.arm.onReplay = (t) => this.plots.setCursor(t);
     const toggle = h('button', { type: 'button', class: 'btn setup-toggle', id: 'setup-toggle', 'aria-expanded': 'true', 'aria-controls': 'setup' }, 'Set-up ▾');
     this.setupEl = h(
       'aside',
@@ -92,6 +97,7 @@ export class LiveView {
       { class: 'run', 'aria-label': 'Run' },
       this.toolsEl,
       this.chooser.panel,
+      this.arm.el,
       this.emptyEl,
       this.plotsEl,
       h('div', { class: 'bottom' }, h('section', { class: 'card' }, h('h2', { class: 'sec-title' }, 'Events ', h('span', { class: 'muted' }, '(numbers as on the plots)')), this.eventList.el), h('section', { class: 'card grow' }, h('h2', { class: 'sec-title' }, 'Metrics'), this.metricsEl)),
@@ -478,6 +484,12 @@ export class LiveView {
     this.choice = parseChoice(localStorage.getItem(choiceKey(scen, ctrl)));
     const { defaults, shown, infos, suggestions } = runPlots(run.channels, this.scenario?.joints ?? run.joints, this.choice, this.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied);
     this.plots.setDefs(shown);
+    const sc = this.scenarios.find((x) => x.id === scen);
+    if (sc && scen !== this.armScenario) {
+      this.armScenario = scen;
+      void this.arm.setScenario(sc.plant, sc.dof).then(() => (this.plots.probe = this.arm.channels.length ? { channels: this.arm.channels, t: null } : null));
+    }
+    this.plots.setCursor(null);
     this.chooser.set(this.choice, { defaults, shown, channels: infos, suggestions });
     this.refreshMarkers();
   }
@@ -521,6 +533,7 @@ export class LiveView {
     reset.addEventListener('click', () => this.plots.resetZoom());
     clear(this.toolsEl, run ? [this.chooser.button, reset, h('span', { class: 'spacer' }), exportLinks(run.id)] : null);
     this.refreshMarkers();
+    if (run) this.arm.setReplay(!run.live, run.t || run.duration);
     if (!run) clear(this.metricsEl, h('p', { class: 'empty' }, 'Metrics appear when a run ends.'));
     else if (run.metrics) clear(this.metricsEl, metricsTable(run.metrics, run.joints));
     else clear(this.metricsEl, h('p', { class: 'empty' }, run.status === 'running' ? 'Metrics appear when the run ends.' : 'No metrics stored for this run.'));

@@ -16,6 +16,7 @@ export function themeColors() {
       plant: v('--plot-plant', '#c77dff'),
       safety: v('--bad', '#ff5c6c'),
       metric: v('--plot-metric', '#3ddc97'),
+      cursor: v('--fg', '#dbe2ea'),
       mixed: v('--fg', '#dbe2ea'),
     } as Record<string, string>,
   };

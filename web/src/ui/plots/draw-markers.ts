@@ -20,6 +20,8 @@ export function drawMarkers(u: uPlot, events: MarkerEvent[], local: PlotMarker[]
   const xs = u.scales.x;
   if (xs.min == null || xs.max == null) return;
   ctx.save();
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'alphabetic';
   ctx.lineWidth = dpr;
   ctx.font = `700 ${12 * dpr}px system-ui, sans-serif`;
   const inRange = (t: number) => t >= xs.min! && t <= xs.max!;

@@ -59,6 +59,11 @@ export class PlotGroup {
   private readonly baseHeight: number;
   private colors = themeColors();
   onDraw: (() => void) | null = null;
+  /** channels read at the replay time (or the latest sample) with every frame, for the arm view */
+  probe: { channels: string[]; t: number | null } | null = null;
+  onProbe: ((p: { t: number; values: number[] }) => void) | null = null;
+  /** the replay time: a line on every time plot (null: none) */
+  private cursorT: number | null = null;
   onViewChange: ((view: [number, number] | null) => void) | null = null;
   private reportedView = 'null';
 
@@ -146,6 +151,15 @@ export class PlotGroup {
     for (const p of this.time) if (p.drawn) p.u.redraw(false, false);
   }
 
+  /** The replay time: drawn as a line on the plots, and where the probe reads. */
+  setCursor(t: number | null): void {
+    this.cursorT = t;
+    this.root.dataset.cursor = t === null ? '' : String(t);
+    if (this.probe) this.probe.t = t;
+    this.dirty = true;
+    this.redrawOnly();
+  }
+
   setDomain(x0: number, x1: number): void {
     this.domain = [x0, x1];
     this.dirty = true;
@@ -196,7 +210,7 @@ export class PlotGroup {
             }
           },
         ],
-        draw: [(u) => drawMarkers(u, this.events, this.local.get(def.id) ?? [], this.colors)],
+        draw: [(u) => drawMarkers(u, this.events, [...(this.local.get(def.id) ?? []), ...(this.cursorT !== null ? [{ t: this.cursorT, label: `replay ${this.cursorT.toFixed(2)} s`, kind: 'cursor' }] : [])], this.colors)],
       },
     };
     const empty = [new Float64Array(0), ...def.series.map(() => new Float64Array(0))] as unknown as uPlot.AlignedData;
@@ -328,7 +342,7 @@ export class PlotGroup {
       .map((p) => ({ key: p.def.id, channels: p.def.series.map((s) => s.channel), buckets: Math.max(50, Math.floor(p.u.bbox.width / devicePixelRatio || p.u.width)) }));
     const xy = this.xy.filter((p) => p.visible).map((p) => ({ key: p.plot.def.id, x: p.plot.def.x.channel, y: p.plot.def.y.channel, maxPoints: 3000 }));
     this.source
-      .frame(this.view, this.domain, plots, xy)
+      .frame(this.view, this.domain, plots, xy, this.probe ?? undefined)
       .then((f) => {
         this.pending = f;
       })
@@ -373,6 +387,7 @@ export class PlotGroup {
     }
     const xyKey = new Map<string, XYData>(f.xy.map((p) => [p.key, p]));
     for (const x of this.xy) if (xyKey.has(x.plot.def.id)) x.plot.draw(xyKey.get(x.plot.def.id));
+    if (f.probe && this.onProbe) this.onProbe(f.probe);
     const ms = performance.now() - t0;
     this.lastDrawAt = performance.now();
     this.lastDrawMs = ms;

@@ -100,11 +100,11 @@ export class DataSource {
     this.send({ type: 'close' });
   }
 
-  frame(view: [number, number] | null, domain: [number, number], plots: PlotRequest[], xy: XYRequest[]): Promise<FrameReply> {
+  frame(view: [number, number] | null, domain: [number, number], plots: PlotRequest[], xy: XYRequest[], probe?: { channels: string[]; t: number | null }): Promise<FrameReply> {
     const seq = ++this.seq;
     return new Promise((resolve) => {
       this.waiting.set(seq, resolve);
-      this.send({ type: 'frame', seq, view, domain, plots, xy });
+      this.send({ type: 'frame', seq, view, domain, plots, xy, probe });
     });
   }
 }
