@@ -10,7 +10,7 @@ import { chromium } from 'playwright-core';
 
 export const here = path.dirname(fileURLToPath(import.meta.url));
 export const webDir = path.resolve(here, '..');
-export const dist = path.join(webDir, 'dist');
+export const dist = process.env.E2E_DIST ? path.resolve(process.env.E2E_DIST) : path.join(webDir, 'dist');
 const binEnv = process.env.LABD_BIN || '../build/bin/labd';
 export const useMock = binEnv === 'mock';
 const bin = useMock ? null : path.resolve(webDir, binEnv);

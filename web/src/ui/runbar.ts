@@ -90,7 +90,10 @@ export class RunBar {
     this.startBtn.disabled = s.running || !!s.blocked;
     this.stopBtn.disabled = !s.running;
     const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.canSimBeside, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
-    if (key === this.lastKey) return this.tick(s.t, s.duration, s.status, s.readout);
+    if (key === this.lastKey) {
+      if (s.id !== null) this.tick(s.t, s.duration, s.status, s.readout);
+      return;
+    }
     this.lastKey = key;
     this.startBtn.title = s.blocked ?? 'Start a run with the gains and options shown (Ctrl+Enter)';
     this.stopBtn.disabled = !s.running;
@@ -112,7 +115,7 @@ export class RunBar {
         sum ? h('span', { class: `badge backend-badge ${sum.backend === 'hardware' ? 'hw' : ''}`, 'data-backend': sum.backend ?? 'sim', title: 'Backend the run ran on' }, backendLabel(sum.backend)) : null,
         s.cause ? h('span', { class: 'muted cause', title: s.cause }, s.cause) : null,
       );
+      this.tick(s.t, s.duration, s.status, s.readout);
     }
-    this.tick(s.t, s.duration, s.status, s.readout);
   }
 }
