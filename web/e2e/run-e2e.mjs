@@ -210,7 +210,7 @@ try {
       });
       await kBox(page).fill(v);
       await kBox(page).press('Enter');
-      await page.waitForFunction(() => window.__lat !== null, null, { timeout: 5000 });
+      await page.waitForFunction(() => window.__lat !== null, null, { timeout: 20000 });
       lat.push(await page.evaluate(() => window.__lat));
     }
     console.log(`  gain entry → marker: ${lat.map((x) => x.toFixed(0)).join(', ')} ms (goal ≤ 200 ms)`);

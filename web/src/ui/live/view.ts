@@ -342,7 +342,17 @@ export class LiveView {
   async open(id: number): Promise<void> {
     if (this.run?.id === id) {
       // the run on screen: reopening restores its set-up (what it ran with)
-      if (!this.run.live && this.run.detail) this.loadSetupFrom(this.run.detail);
+      if (!this.isRunning) {
+        const run = this.run;
+        try {
+          const d = run.detail ?? (await api.run(id));
+          if (this.run !== run) return;
+          this.fill(d);
+          if (d.status !== 'running') this.loadSetupFrom(d);
+        } catch (e) {
+          toast(errorMessage(e, `Opening run ${id}`), 'error');
+        }
+      }
       return;
     }
     let d: RunDetail;
