@@ -234,13 +234,6 @@ def main():
     peak[0] = rss_mib(proc.pid)
     print(f"\n[item 4] RSS before the sequence: {peak[0]:.0f} MiB")
     ids = []
-    for _ in range(2):
-        st, j = http(port, "POST", "/api/runs", {"scenario": "ch2-regulation", "duration": 1760})
-        print(f"  POST duration 1760 s -> {st}")
-        if st == 201:
-            ids.append(j["id"])
-    time.sleep(1.0)
-    print(f"  after two 1760 s runs: RSS {rss_mib(proc.pid):.0f} MiB")
     results = []
 
     def post():
@@ -257,6 +250,16 @@ def main():
     st, h = http(port, "GET", "/api/health")
     print(f"  40 concurrent POSTs: {results.count(201)} started, {results.count(409)} refused (409), "
           f"{results.count(503)} over budget (503); active {h['runs_active']}; RSS {rss_mib(proc.pid):.0f} MiB")
+    for i in ids:
+        http(port, "POST", f"/api/runs/{i}/stop")
+    time.sleep(1.5)  # stored and out of memory: their share of the budget is back
+    for _ in range(2):
+        st, j = http(port, "POST", "/api/runs", {"scenario": "ch2-regulation", "duration": 1760})
+        print(f"  POST duration 1760 s -> {st}")
+        if st == 201:
+            ids.append(j["id"])
+    time.sleep(1.0)
+    print(f"  after two 1760 s runs: RSS {rss_mib(proc.pid):.0f} MiB")
     socks = []
     for _ in range(40):
         s, _ = ws_connect(port, f"/ws/runs/{mid}", rcvbuf=8192)
