@@ -3,9 +3,12 @@
 # works here, then checks it as a department would use it and says what it checked:
 #   - the image: its size (goal: under 200 MB), a non-root user, the database volume, the health
 #     check, labd bound to 0.0.0.0, no tool chain inside, the shipped data in place;
-#   - first start: with `labctl users` in the image, labd refuses to start bound to 0.0.0.0 until an
-#     admin exists, the first admin is made in the volume with `labctl users add`, and the API is
-#     used signed in (POST /api/login, the cookie); without it (single-user build) that is skipped;
+#   - first start (multi-user): labd bound to 0.0.0.0 refuses to start until an admin exists; the
+#     first admin comes from the environment (ROBUSTLAB_INIT_ADMIN, ROBUSTLAB_ADMIN_PASSWORD) with the
+#     image's own command; signed in as that admin (POST /api/login, the cookie, GET /api/me) the API
+#     adds a student (POST /api/users), who signs in and is refused the admin routes (users, audit)
+#     and can still start a run; `labctl users list` in the volume shows both; the audit log names
+#     the sign-ins. Without `labctl users` (a single-user build) that is skipped;
 #   - the server: GET /api/health, the image's own HEALTHCHECK command, a fast run (POST /api/runs
 #     "mode": "fast") ending `completed` and stored, the dashboard's index page and its script, an
 #     online backup of the live database with sqlite3 .backup, SIGTERM ending labd cleanly, and a
@@ -155,6 +158,7 @@ tmp=$(mktemp -d /tmp/robustlab-docker-test.XXXXXX)
 name=robustlab-test-$$
 vol=robustlab-test-$$
 mode="" mnt="" ctr="" labd_pid="" url=""
+labd_env=()  # NAME=VALUE for the next start_labd (the first admin from the environment)
 cleanup() {
   set +e
   if [[ $mode == container ]]; then
@@ -231,10 +235,12 @@ start_labd() {
   : >"$tmp/labd.log"
   if [[ $mode == container ]]; then
     $engine rm -f "$name" >/dev/null 2>&1 || true
-    $engine run -d --name "$name" -v "$vol:/var/lib/robustlab" -p 127.0.0.1::8080 "$image" >/dev/null
+    local envs=()
+    for e in "${labd_env[@]}"; do envs+=(-e "$e"); done
+    $engine run -d --name "$name" "${envs[@]}" -v "$vol:/var/lib/robustlab" -p 127.0.0.1::8080 "$image" >/dev/null
     url="http://$($engine port "$name" 8080 | head -1 | sed 's/0\.0\.0\.0/127.0.0.1/')"
   else
-    in_chroot --net --exec -- "${img_cmd[@]}" >"$tmp/labd.log" 2>&1 &
+    in_chroot --net --exec -- env "${labd_env[@]}" "${img_cmd[@]}" >"$tmp/labd.log" 2>&1 &
     labd_pid=$!
     url=http://127.0.0.1:8080
   fi
@@ -275,11 +281,11 @@ wait_exit() { # wait_exit SECONDS: labd ended by itself within SECONDS (then rea
 }
 
 # http METHOD PATH [JSON]: the status code on stdout, the body in $tmp/body, the headers in
-# $tmp/headers, cookies in $tmp/jar.
+# $tmp/headers, cookies in $tmp/${jar:-jar} (jar=student http ...: another browser).
 http() {
-  local ns=()
+  local ns=() j="$tmp/${jar:-jar}"
   [[ $mode == chroot ]] && ns=(nsenter --net="/proc/$labd_pid/ns/net" --)
-  local args=(-sS -o "$tmp/body" -D "$tmp/headers" -w '%{http_code}' -X "$1" -b "$tmp/jar" -c "$tmp/jar" --max-time 30
+  local args=(-sS -o "$tmp/body" -D "$tmp/headers" -w '%{http_code}' -X "$1" -b "$j" -c "$j" --max-time 30
     -H "Origin: $url")
   [[ $# -ge 3 ]] && args+=(-H 'Content-Type: application/json' --data "$3")
   "${ns[@]}" curl "${args[@]}" "$url$2" 2>"$tmp/curl.err" || echo 000
@@ -331,8 +337,10 @@ if ((multi)); then
     bad "labd bound to 0.0.0.0 refuses to start without an admin (it is still running after 30 s)"
     stop_labd
   fi
-  add_admin() { in_image labctl users add admin --role admin --password-stdin --db "$db" <<<"$password" >"$tmp/users-add" 2>&1; }
-  check "labctl users add admin --role admin --password-stdin --db $db (in the volume)" add_admin
+  no_account_yet() { in_image labctl users list --db "$db" >"$tmp/users-list" 2>&1 && ! grep -qw admin "$tmp/users-list"; }
+  check "labctl users list --db $db: no account in the volume yet" no_account_yet
+  # The first admin from the environment, with the image's own command (docker run -e ...).
+  labd_env=(ROBUSTLAB_INIT_ADMIN=admin "ROBUSTLAB_ADMIN_PASSWORD=$password")
 else
   say "labctl in this build has no 'users' command: single-user path (labd runs without sign-in;"
   say "the first-admin and sign-in checks are skipped)"
@@ -369,6 +377,9 @@ else
 fi
 run='{"scenario": "ch2-cool-tracking", "controller": "iadsc", "mode": "fast"}'
 if ((multi)); then
+  check "labd made the first admin from the environment ($(labd_log | grep -m1 "created admin" || echo "no such line"))" \
+    bash -c 'grep -q "created admin .admin. with the password from ROBUSTLAB_ADMIN_PASSWORD" <<<"$0"' "$(labd_log)"
+  labd_env=()
   code=$(http POST /api/runs "$run")
   check "POST /api/runs without signing in is refused ($code)" bash -c '[[ $0 == 401 || $0 == 403 ]]' "$code"
   code=$(http POST /api/login '{"user": "admin", "password": "wrong"}')
@@ -377,7 +388,29 @@ if ((multi)); then
   check "POST /api/login as the first admin: $code and a session cookie" \
     bash -c '[[ $0 == 200 ]] && grep -qi "^set-cookie:" "$1"' "$code" "$tmp/headers"
   code=$(http GET /api/me)
-  check "GET /api/me with the cookie: $code, user admin" jq -e 'tostring | test("admin")' "$tmp/body"
+  check "GET /api/me with the cookie: $code, user admin, role admin" jq -e '.user.name == "admin" and .user.role == "admin"' "$tmp/body"
+  student_pw="student-$RANDOM$RANDOM"
+  code=$(http POST /api/users "$(jq -nc --arg p "$student_pw" '{name: "stu1", role: "student", password: $p}')")
+  check "POST /api/users as admin adds student stu1 ($code)" test "$code" = 201
+  rm -f "$tmp/student"
+  code=$(jar=student http POST /api/login "$(jq -nc --arg p "$student_pw" '{user: "stu1", password: $p}')")
+  check "stu1 signs in in another browser ($code)" test "$code" = 200
+  code=$(jar=student http GET /api/me)
+  check "GET /api/me as stu1: role student ($code)" jq -e '.user.name == "stu1" and .user.role == "student"' "$tmp/body"
+  code=$(jar=student http GET /api/users)
+  check "GET /api/users as stu1 is refused: an admin route ($code, $(jq -r .detail "$tmp/body" 2>/dev/null))" test "$code" = 403
+  code=$(jar=student http POST /api/users '{"name": "mallory", "role": "admin", "password": "abcdefgh1234"}')
+  check "POST /api/users as stu1 (making an admin) is refused ($code)" test "$code" = 403
+  code=$(jar=student http GET /api/audit)
+  check "GET /api/audit as stu1 is refused ($code)" test "$code" = 403
+  code=$(jar=student http POST /api/runs "$run")
+  check "stu1 may start a simulation run ($code)" test "$code" = 201
+  code=$(http GET '/api/audit?action=login')
+  check "the audit log (as admin) names both sign-ins ($code)" \
+    jq -e '[.rows[]?.user] | (index("admin") != null and index("stu1") != null)' "$tmp/body"
+  users_in_volume() { in_image labctl users list --json --db "$db" >"$tmp/users-list" 2>&1 &&
+    jq -e '[.[].name] | sort == ["admin", "stu1"]' "$tmp/users-list"; }
+  check "labctl users list in the volume (labd running): admin and stu1" users_in_volume
 fi
 code=$(http POST /api/runs "$run")
 id=$(jq -r '.id // empty' "$tmp/body" 2>/dev/null || true)

@@ -25,9 +25,13 @@ add_library(robustlab_server
   src/handlers_bookings.cpp
   src/handlers_camera.cpp
   src/camera.cpp
+  src/request_policy.cpp
   src/api.cpp
   src/report.cpp
   src/tls.cpp
+  src/worker_pool.cpp
+  src/http_session.cpp
+  src/ws_session.cpp
   src/http_server.cpp
 )
 add_library(robustlab::server ALIAS robustlab_server)

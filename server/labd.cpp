@@ -20,6 +20,7 @@
 //   RobustLab listening on http://127.0.0.1:8080/
 // SIGINT / SIGTERM: running runs are stopped and stored, then labd exits 0.
 #include "robustlab/db/database.hpp"
+#include "robustlab/db/instance_lock.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/db/accounts.hpp"
 #include "robustlab/server/access.hpp"
@@ -31,7 +32,6 @@
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
-
 #include <boost/asio/ip/address.hpp>
 
 #include <cstdlib>
@@ -67,9 +67,18 @@ int main(int argc, char** argv) {
   app.add_option("--bind", opt.bind, "address to listen on")->capture_default_str();
   app.add_option("--db", dbPath, "SQLite database file (its directory is created)")->capture_default_str();
   app.add_option("--web", webDir, "directory of the built dashboard (default: the source tree's web/dist)");
-  app.add_option("--allow-origin", opt.allowedOrigins, "extra Origin allowed to open WebSockets ('*': any); repeatable");
+  app.add_option("--allow-origin", opt.allowedOrigins,
+                 "extra Origin allowed to send state-changing requests and open WebSockets ('*': any); repeatable");
+  app.add_option("--allow-host", opt.allowedHosts,
+                 "extra Host name that reaches labd (DNS name, reverse proxy): NAME or NAME:PORT; repeatable");
   app.add_option("--scenarios", scenarioDir, "directory of scenario presets (default: the shipped ones)");
   app.add_option("--threads", opt.threads, "I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--workers", opt.workers, "worker threads (database, exports, reports)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--max-connections", opt.maxConnections,
+                 "open connections at most (0: the file-descriptor limit less a reserve)")
+      ->capture_default_str();
   app.add_option("--idle-timeout", idleSeconds, "seconds before an idle HTTP connection is closed")
       ->check(CLI::Range(1, 3600))
       ->capture_default_str();
@@ -84,7 +93,8 @@ int main(int argc, char** argv) {
   app.add_option("--camera", cameraUrl, "an MJPEG stream to relay to signed-in users (e.g. ustreamer's http://127.0.0.1:8080/stream)");
   std::string initAdmin;
   app.add_option("--init-admin", initAdmin,
-                 "create this admin if there is none (password: $ROBUSTLAB_ADMIN_PASSWORD, else printed once)");
+                 "create this admin if there is none (password: $ROBUSTLAB_ADMIN_PASSWORD, else printed once)")
+      ->envname("ROBUSTLAB_INIT_ADMIN");
   server::AccessOptions access;
   double sessionHours = access.sessions.lifetime / 3600, idleMinutes = access.sessions.idle / 60;
   app.add_option("--session-hours", sessionHours, "a sign-in lasts this long at most")
@@ -95,6 +105,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--secure-cookies", access.secureCookies,
                "mark the session cookie Secure over plain HTTP too (behind a reverse proxy that serves HTTPS)");
+  unsigned long memoryBudgetMiB = 1024, minFreeDiskMiB = 256;
+  app.add_option("--memory-budget", memoryBudgetMiB,
+                 "MiB of samples labd holds in memory at once (live runs, replays); past it: 503")
+      ->check(CLI::Range(16ul, 1ul << 20))
+      ->capture_default_str();
+  app.add_option("--min-free-disk", minFreeDiskMiB, "MiB of free disk below which new runs are refused")
+      ->capture_default_str();
   bool printRoutes = false, printPermissions = false;
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   app.add_flag("--print-permissions", printPermissions,
@@ -120,6 +137,8 @@ int main(int argc, char** argv) {
       std::cerr << "labd: --web '" << webDir << "' is not a directory\n";
       return 2;
     }
+    // One labd per database: a second one would mark the first one's live runs interrupted.
+    db::InstanceLock dbLock(db::lockFileOf(dbPath), "the database '" + dbPath + "'");
     db::Database database(dbPath);
     // Accounts: the first admin, and the safe default beyond loopback.
     db::Accounts accounts(database);
@@ -143,14 +162,18 @@ int main(int argc, char** argv) {
     }
     server::HardwarePolicy policy =
         hardwareLimits.empty() ? server::HardwarePolicy::defaults() : server::HardwarePolicy::load(hardwareLimits);
-    if (const int n = database.markInterrupted()) std::cerr << "labd: " << n << " interrupted run(s) marked aborted\n";
+    if (const int n = database.markInterrupted())
+      std::cerr << "labd: " << n << " run(s) left running by a previous labd marked interrupted (their flushed samples are kept)\n";
     // The arm outlives the run manager: its runs hold leases on it.
     std::unique_ptr<hw::HardwareBackend> hardware;
     if (!hardwarePort.empty()) {
       hardware = std::make_unique<hw::HardwareBackend>(hardwarePort, hw::ArmConfig::load(armConfig));
       std::cout << "labd: hardware '" << hardware->config().name << "' on " << hardwarePort << std::endl;
     }
-    server::RunManager runs(database);
+    server::Limits limits;
+    limits.memoryBudget = static_cast<std::size_t>(memoryBudgetMiB) << 20;
+    limits.minFreeDisk = static_cast<unsigned long long>(minFreeDiskMiB) << 20;
+    server::RunManager runs(database, limits);
     server::Api api(lib, runs, database, web, hardware.get());
     server::Access guard(api.services(), access);
     guard.install(api);
@@ -169,8 +192,16 @@ int main(int argc, char** argv) {
       std::cout << "labd: accounts mode (" << accounts.countUsers() << " user(s)); sign in at /#/signin" << std::endl;
     server::HttpServer http(api, runs, opt);
     http.listen();
-    std::cout << "RobustLab listening on " << (opt.tlsCert.empty() ? "http" : "https") << "://" << opt.bind << ":"
-              << http.port() << "/" << std::endl;
+    std::cout << "RobustLab listening on " << http.url() << std::endl;
+    if (!isLoopback(opt.bind))
+      std::cout << "labd: listening on "
+                << (boost::asio::ip::make_address(opt.bind).is_unspecified() ? "every network interface (" + opt.bind + ")"
+                                                                              : opt.bind)
+                << ", beyond this machine: every request needs a signed-in user or an API token"
+                << (opt.tlsCert.empty() ? "; without --tls-cert/--tls-key passwords and cookies cross the network "
+                                          "unencrypted (use TLS or a reverse proxy that serves HTTPS)"
+                                        : "")
+                << "." << std::endl;
     if (web.empty()) std::cout << "labd: the dashboard is not built; serving a placeholder page" << std::endl;
     http.run();
     std::cout << "labd: stopped" << std::endl;

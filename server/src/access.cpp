@@ -289,6 +289,13 @@ Decision Access::decide(const Principal& p, Action a, const ResourceOwner* resou
 }
 
 std::optional<Response> Access::guard(ApiServices&, RouteContext& ctx) {
+  // Public routes answered on the I/O thread (the health check) must never wait
+  // for the database: nobody is identified there.
+  if (ctx.route->exec == Exec::io && ctx.route->action == Action::public_) {
+    ctx.principal.kind = Principal::Kind::anonymous;
+    ctx.principal.remote = ctx.req.remote;
+    return std::nullopt;
+  }
   std::string problem;
   ctx.principal = identify(ctx.req, &problem);
   if (ctx.principal.kind == Principal::Kind::local) return std::nullopt;

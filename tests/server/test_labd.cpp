@@ -102,6 +102,24 @@ TEST(LabdApi, CatalogueAndErrors) {
   auto json400 = request(p, http::verb::post, "/api/runs", "{\"scenario\":");
   EXPECT_EQ(json400.status, 400);
   EXPECT_EQ(json400.j()["error"], "bad_json");
+  // Issue 17 #6: the API's numbers through the shared parser and the preset's bounds.
+  auto overflow = request(p, http::verb::post, "/api/runs", "{\"scenario\": \"" + std::string(kScenario) + "\", \"duration\": 1e400}");
+  EXPECT_EQ(overflow.status, 400);
+  EXPECT_EQ(overflow.j()["error"], "out_of_range") << overflow.body;
+  EXPECT_NE(overflow.j()["detail"].get<std::string>().find("1e400"), std::string::npos) << overflow.body;
+  auto tiny = post(p, "/api/runs", {{"scenario", kScenario}, {"duration", 1e-9}});
+  EXPECT_EQ(tiny.status, 400);
+  EXPECT_NE(tiny.body.find("shorter than one control period"), std::string::npos) << tiny.body;
+  auto hexLimit = get(p, "/api/runs?limit=0x10");
+  EXPECT_EQ(hexLimit.status, 400);
+  EXPECT_EQ(hexLimit.j()["error"], "wrong_type") << hexLimit.body;
+  EXPECT_NE(hexLimit.body.find("'0x10' is not a number"), std::string::npos) << hexLimit.body;
+  auto bigLimit = get(p, "/api/runs?limit=501");
+  EXPECT_EQ(bigLimit.j()["error"], "out_of_range") << bigLimit.body;
+  EXPECT_NE(bigLimit.body.find("[1, 500]"), std::string::npos) << bigLimit.body;
+  auto badVariant = post(p, "/api/runs", {{"scenario", kScenario}, {"variant", "nope"}});
+  EXPECT_EQ(badVariant.status, 400);
+  EXPECT_NE(badVariant.body.find("no variant 'nope'"), std::string::npos) << badVariant.body;
   EXPECT_EQ(get(p, "/api/runs/12345").status, 404);
   EXPECT_EQ(get(p, "/api/runs/12345").j()["error"], "not_found");
   EXPECT_EQ(request(p, http::verb::put, "/api/runs").status, 405);
@@ -164,7 +182,7 @@ TEST(LabdApi, RunRoundTrip) {
 
   // List, filter, paging, compare.
   const long long id2 = startRun(p, {{"mode", "fast"}, {"params", {{"k", 20}}}});
-  waitEnded(p, id2);
+  waitStored(p, id2);  // the list filters the stored rows
   auto list = get(p, "/api/runs?scenario=ch2-regulation&status=completed&limit=1").j();
   EXPECT_EQ(list["total"], 2);
   ASSERT_EQ(list["runs"].size(), 1u);
@@ -439,8 +457,8 @@ TEST(LabdStorage, KillNineDuringARun) {
   EXPECT_EQ(a["status"], "completed");
   EXPECT_EQ(fullSeries(d.port(), done)["total"], 10001);
   const json b = get(d.port(), "/api/runs/" + std::to_string(running)).j();
-  EXPECT_EQ(b["status"], "aborted");
-  EXPECT_EQ(get(d.port(), "/api/runs?status=aborted").j()["total"], 1);
+  EXPECT_EQ(b["status"], "interrupted");  // with its flushed samples: test_labd_hardening.cpp
+  EXPECT_EQ(get(d.port(), "/api/runs?status=interrupted").j()["total"], 1);
 }
 
 // A deterministic corpus of malformed requests: every answer is a 4xx or a closed connection.

@@ -1,5 +1,5 @@
 // Sign-in sessions and personal API tokens (db/src/sessions.cpp; migration
-// "0005-accounts"). Both are random secrets (credentials.hpp) handed to the
+// "0006-accounts"). Both are random secrets (credentials.hpp) handed to the
 // client once; the database keeps only their BLAKE2b digests, so sessions
 // survive a labd restart and a copy of the database opens none of them.
 //
