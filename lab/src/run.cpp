@@ -128,6 +128,7 @@ bool Run::postParamChange(int paramIndex, std::span<const double> values) {
   std::lock_guard<std::mutex> lock(pendingMutex_);
   if (pendingCount_ >= pending_.size()) return false;
   Pending& p = pending_[pendingCount_++];
+  hasPending_.store(true, std::memory_order_release);
   p.index = paramIndex;
   p.count = static_cast<int>(values.size());
   std::copy(values.begin(), values.end(), p.values.begin());
@@ -156,6 +157,7 @@ void Run::applyPendingChanges() noexcept {
     }
   }
   pendingCount_ = 0;
+  hasPending_.store(false, std::memory_order_relaxed);
 }
 
 void Run::finish(RunStatus s, const char* cause) noexcept {
@@ -172,7 +174,8 @@ bool Run::step() noexcept {
     finish(RunStatus::stopped, "stopped on request");
     return false;
   }
-  applyPendingChanges();
+  // An atomic flag first: the common step (nothing posted) takes no lock.
+  if (hasPending_.load(std::memory_order_acquire)) applyPendingChanges();
   const double t = static_cast<double>(k_) * Ts_;
   auto& plant = *exp_.plant;
   if (plant.measuresItself()) exp_.sensor->measureReading(plant.q(), plant.qd(), meas_);

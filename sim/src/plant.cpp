@@ -40,6 +40,7 @@ void SimulatedPlant::reset(CVecRef q0, CVecRef qd0) {
   q_ = q0;
   qd_ = qd0;
   qdd_.setZero();
+  qddStale_ = false;
   tauApplied_.setZero();
   t_ = 0;
   stepCount_ = 0;
@@ -47,7 +48,7 @@ void SimulatedPlant::reset(CVecRef q0, CVecRef qd0) {
   current_ = config_.model.get();
 }
 
-void SimulatedPlant::derivative(double t, CVecRef q, CVecRef qd, VecRef qddOut) noexcept {
+void SimulatedPlant::derivative(double t, CVecRef q, CVecRef qd, VecRef qddOut) const noexcept {
   tauTotal_ = tauApplied_;
   for (const auto& d : config_.disturbances) {
     if (t < d.from || t >= d.to) continue;
@@ -98,11 +99,19 @@ PlantStepResult SimulatedPlant::step(CVecRef tau) noexcept {
     ++stepCount_;
     t_ = static_cast<double>(stepCount_) * h;
   }
-  derivative(t_, q_, qd_, qdd_);
+  qddStale_ = true;  // the acceleration at the new state is evaluated only when asked (qdd())
   if (!q_.allFinite() || !qd_.allFinite()) return {PlantStatus::diverged, "non-finite plant state"};
   if (q_.cwiseAbs().maxCoeff() > config_.stateBound || qd_.cwiseAbs().maxCoeff() > config_.stateBound)
     return {PlantStatus::diverged, "plant state beyond the scenario bound"};
   return {};
+}
+
+const Vec& SimulatedPlant::qdd() const {
+  if (qddStale_) {
+    derivative(t_, q_, qd_, qdd_);
+    qddStale_ = false;
+  }
+  return qdd_;
 }
 
 double SimulatedPlant::totalEnergy() {

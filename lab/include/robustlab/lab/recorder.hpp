@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,7 +39,7 @@ class Recorder {
   // Reader side.
   std::size_t published() const noexcept { return published_.load(std::memory_order_acquire); }
   std::span<const double> row(std::size_t i) const noexcept {
-    return {data_.data() + i * channels_.size(), channels_.size()};
+    return {data_.get() + i * channels_.size(), channels_.size()};
   }
   double at(std::size_t rowIndex, std::size_t channel) const noexcept {
     return data_[rowIndex * channels_.size() + channel];
@@ -49,7 +50,13 @@ class Recorder {
  private:
   std::vector<Channel> channels_;
   std::size_t capacity_;
-  std::vector<double> data_;
+  // Rows are written whole before they are published, so the storage is not
+  // zero-filled: a large one is mapped in 2 MiB pages where the system allows
+  // (few page faults, no pass over memory before the run starts).
+  struct Free {
+    void operator()(double* p) const noexcept;
+  };
+  std::unique_ptr<double[], Free> data_;
   std::size_t writing_ = 0;
   std::atomic<std::size_t> published_{0};
 };

@@ -139,6 +139,7 @@ class Run {
   std::mutex pendingMutex_;
   std::array<Pending, 64> pending_{};
   std::size_t pendingCount_ = 0;
+  std::atomic<bool> hasPending_{false};  // set with the mutex held; read without it
 
   std::vector<ParamEvent> events_;  // preallocated
   std::atomic<std::size_t> eventsPublished_{0};

@@ -115,13 +115,14 @@ class SimulatedPlant final : public Plant {
   const Vec& qd() const override { return qd_; }
   const Vec& appliedTorque() const override { return tauApplied_; }
   const Vec& torqueLimit() const override { return limit_; }
-  // True acceleration at the end of the last step (for oracles and tests).
-  const Vec& qdd() const { return qdd_; }
+  // True acceleration at the end of the last step (for oracles and tests;
+  // evaluated when asked, not by every step).
+  const Vec& qdd() const;
   const RigidBodyModel& currentModel() const { return *current_; }
   double totalEnergy();
 
  private:
-  void derivative(double t, CVecRef q, CVecRef qd, VecRef qddOut) noexcept;
+  void derivative(double t, CVecRef q, CVecRef qd, VecRef qddOut) const noexcept;
 
   SimulatedPlantConfig config_;
   int n_;
@@ -130,7 +131,9 @@ class SimulatedPlant final : public Plant {
   std::size_t nextChange_ = 0;
   double t_ = 0.0;
   long long stepCount_ = 0;
-  Vec q_, qd_, qdd_, tauApplied_, limit_, tauTotal_;
+  Vec q_, qd_, tauApplied_, limit_;
+  mutable Vec qdd_, tauTotal_;
+  mutable bool qddStale_ = false;
   // RK4 stages
   Vec k1q_, k1v_, k2q_, k2v_, k3q_, k3v_, k4q_, k4v_, qs_, vs_;
   std::unique_ptr<ModelData> data_;
