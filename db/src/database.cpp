@@ -193,7 +193,8 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
   writeEvents(writer_, r);
   if (r.metrics.is_array()) {
     Stmt s(writer_,
-           "INSERT OR REPLACE INTO metrics (run_id, joint, joint_name, metric, value, reason) VALUES (?,?,?,?,?,?)");
+           "INSERT OR REPLACE INTO metrics (run_id, joint, joint_name, metric, value, reason, space, unit, effort_unit) "
+           "VALUES (?,?,?,?,?,?,?,?,?)");
     long long joint = 0;
     for (const auto& j : r.metrics) {
       const json& values = j.at("metrics");
@@ -203,6 +204,8 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
         if (v.is_number()) s.bind(5, v.get<double>());
         else s.bindNull(5);
         s.bind(6, reasons.value(name, std::string()));
+        s.bind(7, j.value("space", std::string())).bind(8, j.value("unit", std::string()));
+        s.bind(9, j.value("effort_unit", std::string()));
         s.run();
       }
       ++joint;
@@ -255,14 +258,23 @@ std::optional<RunRecord> Database::getRun(long long id, bool details) {
                           {"new", json::parse(s.text(3), nullptr, false)}});
   }
   {
-    Stmt s(reader_, "SELECT joint, joint_name, metric, value, reason FROM metrics WHERE run_id=? ORDER BY joint, rowid");
+    Stmt s(reader_, "SELECT joint, joint_name, metric, value, reason, space, unit, effort_unit FROM metrics WHERE run_id=? "
+                "ORDER BY joint, rowid");
     s.bind(1, id);
     json out = json::array();
     long long current = -1;
     while (s.step()) {
       if (s.i64(0) != current) {
         current = s.i64(0);
-        out.push_back({{"name", s.text(1)}, {"metrics", json::object()}, {"reasons", json::object()}});
+        json entry = {{"name", s.text(1)}};
+        // The same keys as the run's own document (lab/run.hpp); runs stored before the units
+        // were kept have none.
+        if (!s.text(5).empty()) entry["space"] = s.text(5);
+        if (!s.text(6).empty()) entry["unit"] = s.text(6);
+        if (!s.text(7).empty()) entry["effort_unit"] = s.text(7);
+        entry["metrics"] = json::object();
+        entry["reasons"] = json::object();
+        out.push_back(std::move(entry));
       }
       json& j = out.back();
       const std::string metric = s.text(2);

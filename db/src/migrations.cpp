@@ -129,6 +129,13 @@ CREATE TABLE run_notes (
 )sql"},
     // Series chunks compressed (db/series.hpp): converts the raw float64 chunks of older runs.
     Migration{"0005-series-compressed", "", convertRawSeries},
+    // A metric row says which space it belongs to (joint or task) and its units, so that a stored
+    // run reads back exactly as it ended (task-space axes stay axes; '' = not recorded: older runs).
+    Migration{"0006-metric-units", R"sql(
+ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

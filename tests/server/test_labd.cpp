@@ -225,9 +225,16 @@ TEST(LabdStream, OrderedWithoutGapsAndEqualToStoredSeries) {
   Labd d(tempDb("stream"));
   const auto p = d.port();
   const long long id = startRun(p, {{"duration", 1.0}});
+  // Both clients read as the frames come (a client that stops reading is decimated by design:
+  // LabdStream.TwentyClients… and ASlowReader…).
   WsClient ws(p, "/ws/runs/" + std::to_string(id));
+  std::vector<json> first, second;
+  std::thread readFirst([&] { first = ws.all(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
   WsClient late(p, "/ws/runs/" + std::to_string(id));  // joins mid-run
+  std::thread readLate([&] { second = late.all(); });
+  readFirst.join();
+  readLate.join();
 
   auto check = [&](const std::vector<json>& frames) {
     ASSERT_GE(frames.size(), 4u);
@@ -262,8 +269,8 @@ TEST(LabdStream, OrderedWithoutGapsAndEqualToStoredSeries) {
     ASSERT_EQ(stored["total"], next);
     for (std::size_t c = 0; c < cols.size(); ++c) EXPECT_EQ(json(cols[c]), stored["data"][c]) << "channel " << c;
   };
-  check(ws.all());
-  check(late.all());
+  check(first);
+  check(second);
   // A client joining after the end gets the stored run.
   waitStored(p, id);
   WsClient after(p, "/ws/runs/" + std::to_string(id));

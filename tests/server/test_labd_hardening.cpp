@@ -302,18 +302,20 @@ double cpuSeconds(pid_t pid) {
 // Two runs of 1760 s took 1 GB at once (the recorder was zero-filled for the
 // whole duration); now memory grows with what is recorded.
 TEST(LabdMemory, LongRunsTakeMemoryAsTheyRecordNotForTheirWholeDuration) {
-  Labd d(tempDb("longruns"), {"--memory-budget", "1500"});
+  // 1000 s (the longest run a preset allows at Ts = 0.5 ms) of ch2-regulation is 19 channels ×
+  // 2e6 rows ≈ 290 MiB at its end: two fit in 800 MiB, a third does not.
+  Labd d(tempDb("longruns"), {"--memory-budget", "800"});
   const auto p = d.port();
   const double before = rssMiB(d.pid());
-  const long long a = startRun(p, {{"duration", 1760}});
-  const long long b = startRun(p, {{"duration", 1760}});
+  const long long a = startRun(p, {{"duration", 1000}});
+  const long long b = startRun(p, {{"duration", 1000}});
   ASSERT_GT(a, 0);
   ASSERT_GT(b, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   const double during = rssMiB(d.pid());
   EXPECT_LT(during - before, 150) << "RSS went from " << before << " to " << during << " MiB";
   // A third one does not fit the memory budget: a clear 503, not an out-of-memory kill.
-  const auto c = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"duration", 1760}});
+  const auto c = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"duration", 1000}});
   EXPECT_EQ(c.status, 503) << c.body;
   EXPECT_EQ(c.j().value("error", ""), "busy");
   EXPECT_NE(c.j().value("detail", "").find("MiB"), std::string::npos) << c.body;

@@ -256,6 +256,14 @@ try {
   });
 
   await step('finding 9: plots have readable ticks and legend values', async () => {
+    // The theme toggle above rebuilt the plots: wait until every one has drawn its axes again.
+    await page
+      .waitForFunction(
+        () => [...document.querySelectorAll('#plots .plot[data-kind="time"]')].every((c) => (c.dataset.yticks ?? '') !== ''),
+        undefined,
+        { timeout: 15000 },
+      )
+      .catch(() => {});
     const bad = await page.$$eval('#plots .plot[data-kind="time"]', (cells) =>
       cells
         .map((c) => ({ id: c.dataset.plot, ticks: (c.dataset.yticks ?? '').split('|').filter(Boolean), legend: c.querySelector('.u-legend')?.textContent ?? '' }))
