@@ -129,9 +129,16 @@ CREATE TABLE run_notes (
 )sql"},
     // Series chunks compressed (db/series.hpp): converts the raw float64 chunks of older runs.
     Migration{"0005-series-compressed", "", convertRawSeries},
+    // A metric row says which space it belongs to (joint or task) and its units, so that a stored
+    // run reads back exactly as it ended (task-space axes stay axes; '' = not recorded: older runs).
+    Migration{"0006-metric-units", R"sql(
+ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
+)sql"},
     // Accounts (db/src/accounts.cpp, db/src/sessions.cpp): users, classes, sign-in
     // sessions and API tokens; secrets are stored as digests only.
-    Migration{"0006-accounts", R"sql(
+    Migration{"0007-accounts", R"sql(
 CREATE TABLE classes (
   name TEXT PRIMARY KEY COLLATE NOCASE,
   title TEXT NOT NULL DEFAULT '',
@@ -170,7 +177,7 @@ CREATE TABLE api_tokens (
 CREATE INDEX api_tokens_by_user ON api_tokens(user_id);
 )sql"},
     // The audit log (db/src/audit.cpp). No foreign keys: rows outlive users and runs.
-    Migration{"0007-audit", R"sql(
+    Migration{"0008-audit", R"sql(
 CREATE TABLE audit (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   at TEXT NOT NULL,
@@ -189,7 +196,7 @@ CREATE INDEX audit_by_class ON audit(class COLLATE NOCASE);
 )sql"},
     // Who a run belongs to: its owner (id and name at the time), their class,
     // and whether the owner shared it with everyone signed in.
-    Migration{"0008-run-owner", R"sql(
+    Migration{"0009-run-owner", R"sql(
 ALTER TABLE runs ADD COLUMN owner_id INTEGER;
 ALTER TABLE runs ADD COLUMN owner TEXT NOT NULL DEFAULT '';
 ALTER TABLE runs ADD COLUMN class TEXT NOT NULL DEFAULT '';
@@ -198,7 +205,7 @@ CREATE INDEX runs_by_owner ON runs(owner_id);
 CREATE INDEX runs_by_class ON runs(class);
 )sql"},
     // The arm's calendar (db/src/bookings.cpp): published slots, their holder, the queue.
-    Migration{"0009-hardware-bookings", R"sql(
+    Migration{"0010-hardware-bookings", R"sql(
 CREATE TABLE hw_slots (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   starts REAL NOT NULL,

@@ -1,5 +1,5 @@
 // Users and classes (db/src/accounts.cpp), in the lab's SQLite database
-// (migration "0006-accounts"; docs/server.md, "Accounts").
+// (migration "0007-accounts"; docs/server.md, "Accounts").
 //
 //   users   — name (unique, case-insensitive), display name, role, class,
 //             Argon2id password hash (credentials.hpp)
