@@ -193,15 +193,18 @@ int main(int argc, char** argv) {
     server::HttpServer http(api, runs, opt);
     http.listen();
     std::cout << "RobustLab listening on " << http.url() << std::endl;
-    if (!isLoopback(opt.bind))
-      std::cout << "labd: listening on "
-                << (boost::asio::ip::make_address(opt.bind).is_unspecified() ? "every network interface (" + opt.bind + ")"
-                                                                              : opt.bind)
-                << ", beyond this machine: every request needs a signed-in user or an API token"
-                << (opt.tlsCert.empty() ? "; without --tls-cert/--tls-key passwords and cookies cross the network "
-                                          "unencrypted (use TLS or a reverse proxy that serves HTTPS)"
-                                        : "")
-                << "." << std::endl;
+    if (!isLoopback(opt.bind)) {
+      const bool everywhere = boost::asio::ip::make_address(opt.bind).is_unspecified();
+      std::cout << "labd: listening on " << (everywhere ? "every network interface (" + opt.bind + ")" : opt.bind)
+                << ", beyond this machine: every request needs a signed-in user or an API token";
+      if (everywhere)
+        std::cout << ". On this machine use " << (opt.tlsCert.empty() ? "http" : "https") << "://127.0.0.1:" << http.port()
+                  << "/";
+      if (opt.tlsCert.empty())
+        std::cout << ". Without --tls-cert/--tls-key passwords and cookies cross the network unencrypted (use TLS, "
+                     "or a reverse proxy that serves HTTPS with --secure-cookies)";
+      std::cout << "." << std::endl;
+    }
     if (web.empty()) std::cout << "labd: the dashboard is not built; serving a placeholder page" << std::endl;
     http.run();
     std::cout << "labd: stopped" << std::endl;

@@ -125,8 +125,10 @@ class HttpSession : public TrackedSession, public std::enable_shared_from_this<H
                  unsigned version = 11);
   void write(http::response<http::string_body> msg);
   void doClose();
+  void closeSocket();
+  tcp::socket& socket() { return beast::get_lowest_layer(stream_).socket(); }
 
-  beast::tcp_stream stream_;
+  Stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   ServerContext& ctx_;

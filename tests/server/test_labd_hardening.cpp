@@ -676,13 +676,21 @@ TEST(LabdStream, ASlowReaderGetsTheEndPromptlyAndContiguousFrames) {
 // ---------------------------------------------------------------------------
 // Item 13: the printed URL and binding beyond loopback.
 
-TEST(LabdBind, IPv6InBracketsAndAWarningForEveryInterface) {
+// Beyond loopback labd needs accounts (issue 11): without an admin it refuses to
+// start; with one it says that every request needs a user, and which URL to
+// use on this machine.
+TEST(LabdBind, IPv6InBracketsAndEveryInterfaceOnlyWithAccounts) {
   const auto db = tempDb("bind");
   auto [code, text] = runLabd({"--port", "0", "--db", db.string(), "--bind", "::1"}, 3);
   EXPECT_NE(text.find("http://[::1]:"), std::string::npos) << text;
-  auto [code2, text2] = runLabd({"--port", "0", "--db", db.string(), "--bind", "0.0.0.0"}, 3);
-  EXPECT_NE(text2.find("every network interface"), std::string::npos) << text2;
-  EXPECT_NE(text2.find("http://127.0.0.1:"), std::string::npos) << text2;
+  auto [code2, text2] = runLabd({"--port", "0", "--db", db.string(), "--bind", "0.0.0.0"}, 10);
+  EXPECT_EQ(code2, 2) << text2;
+  EXPECT_NE(text2.find("no admin account yet"), std::string::npos) << text2;
+  auto [code3, text3] =
+      runLabd({"--port", "0", "--db", db.string(), "--bind", "0.0.0.0", "--init-admin", "boss"}, 10);
+  EXPECT_NE(text3.find("every network interface"), std::string::npos) << text3;
+  EXPECT_NE(text3.find("http://127.0.0.1:"), std::string::npos) << text3;
+  EXPECT_NE(text3.find("needs a signed-in user"), std::string::npos) << text3;
   (void)code;
-  (void)code2;
+  (void)code3;
 }

@@ -8,6 +8,8 @@
 // server/src/permissions.cpp.
 #include "auth_client.hpp"
 
+#include "robustlab/db/bookings.hpp"
+#include "robustlab/db/sessions.hpp"
 #include "robustlab/server/routes.hpp"
 
 #include <gtest/gtest.h>
