@@ -294,6 +294,9 @@ std::vector<std::string> applyMigrations(sqlite3* db, const std::string& where) 
     exec(db, ("PRAGMA user_version = " + std::to_string(done.size() + applied.size() + 1)).c_str());
     tx.commit();
     applied.emplace_back(m.name);
+    // labd checkpoints by itself (wal_autocheckpoint 0): without this the WAL of a
+    // new database would hold every migration's 64 KiB pages at once (megabytes).
+    sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
   }
   return applied;
 }

@@ -94,6 +94,20 @@ json tokenJson(const db::TokenInfo& t) {
           {"last_used_at", t.lastUsedAt.empty() ? json() : json(t.lastUsedAt)}};
 }
 
+// A refused sign-in: the row names the account that was tried (unverified, so
+// without a user id) and where from, so that ?user=NAME finds attacks on NAME.
+void auditRefusedSignIn(ApiServices& svc, const RouteContext& ctx, const std::string& action, const std::string& name,
+                        json detail) {
+  db::AuditEntry e;
+  e.user = name;
+  e.remote = ctx.req.remote;
+  e.action = action;
+  e.target = "user " + name;
+  e.detail = std::move(detail);
+  e.ok = false;
+  db::AuditLog(svc.db).record(std::move(e));
+}
+
 }  // namespace
 
 Response postLogin(ApiServices& svc, RouteContext& ctx) {
@@ -107,7 +121,7 @@ Response postLogin(ApiServices& svc, RouteContext& ctx) {
   const double now = db::unixNow();
   const std::string remote = ctx.req.remote;
   if (const double wait = acc.limiter.retryAfter(name, remote, now); wait > 0) {
-    auditEvent(svc, ctx, "login_refused", "user " + name, {{"reason", "too many failed sign-ins"}}, false);
+    auditRefusedSignIn(svc, ctx, "login_refused", name, {{"reason", "too many failed sign-ins"}});
     Response r = errorResponse(429, "too_many_requests",
                                "too many failed sign-ins for '" + name + "' or from " + remote + "; try again in " +
                                    std::to_string(static_cast<long long>(std::ceil(wait))) + " s");
@@ -126,7 +140,7 @@ Response postLogin(ApiServices& svc, RouteContext& ctx) {
   acc.hashing().release();
   if (!user) {
     acc.limiter.failed(name, remote, now);
-    auditEvent(svc, ctx, "login_failed", "user " + name, {{"reason", "wrong user name or password"}}, false);
+    auditRefusedSignIn(svc, ctx, "login_failed", name, {{"reason", "wrong user name or password"}});
     throw ApiError(401, "bad_credentials", "wrong user name or password");
   }
   acc.limiter.succeeded(name);

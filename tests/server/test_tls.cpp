@@ -126,15 +126,24 @@ TEST(Tls, HttpsAndWssWithASelfSignedCertificate) {
     EXPECT_EQ(types.front(), "header");
     EXPECT_EQ(types.back(), "metrics");
   }
-  // Without the cookie the upgrade is refused (before any upgrade).
+  // Without the cookie the upgrade is refused (before any upgrade): the answer is
+  // read as HTTP (Beast's client handshake reports only "declined").
   {
     Tls t(port, c.cert);
-    websocket::stream<beast::ssl_stream<beast::tcp_stream>> ws(std::move(t.stream));
-    websocket::response_type res;
+    http::request<http::empty_body> up{http::verb::get, "/ws/runs/" + std::to_string(id), 11};
+    up.set(http::field::host, "127.0.0.1:" + std::to_string(port));
+    up.set(http::field::connection, "Upgrade");
+    up.set(http::field::upgrade, "websocket");
+    up.set(http::field::sec_websocket_version, "13");
+    up.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+    http::write(t.stream, up);
+    beast::flat_buffer buf;
+    http::response<http::string_body> res;
     beast::error_code ec;
-    ws.handshake(res, "127.0.0.1:" + std::to_string(port), "/ws/runs/" + std::to_string(id), ec);
-    EXPECT_TRUE(ec);
-    EXPECT_EQ(res.result_int(), 401u);
+    http::read(t.stream, buf, res, ec);
+    EXPECT_FALSE(ec) << ec.message();
+    EXPECT_EQ(res.result_int(), 401u) << res.body();
+    EXPECT_NE(res.body().find("unauthorized"), std::string::npos) << res.body();
   }
   // Plain HTTP to the TLS port gets no HTTP answer.
   const std::string plain = rawExchange(port, "GET /api/health HTTP/1.1\r\nHost: x\r\n\r\n");
