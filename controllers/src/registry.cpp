@@ -7,6 +7,7 @@
 #include "robustlab/controllers/iadsc.hpp"
 #include "robustlab/controllers/ibsmc.hpp"
 #include "robustlab/controllers/ibsmc_cartpole.hpp"
+#include "robustlab/controllers/law_text.hpp"
 #include "robustlab/controllers/park_chwa_csmc.hpp"
 #include "robustlab/controllers/servo_direct.hpp"
 #include "robustlab/controllers/smc.hpp"
@@ -31,6 +32,7 @@ std::vector<ControllerEntry> buildRegistry() {
   r.push_back(entryFor<ServoDirect>());
   r.push_back(entryFor<IbsmcCartpole>());
   r.push_back(entryFor<ParkChwaCsmc>());
+  for (auto& e : r) e.info.lawText = headerLaw(e.info.id);
   return r;
 }
 }  // namespace

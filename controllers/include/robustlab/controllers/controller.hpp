@@ -78,6 +78,9 @@ struct ControllerInfo {
   std::vector<ParamSpec> params;
   // What compute() writes: joint torques, or servo goal positions.
   sim::CommandKind command = sim::CommandKind::torque;
+  // The law as the controller's header states it, with its equation numbers
+  // (law_text.hpp). Filled by the registry: registry() entries carry it.
+  std::string lawText{};
 };
 
 class Controller {

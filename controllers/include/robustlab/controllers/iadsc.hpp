@@ -1,7 +1,7 @@
 // Integral adaptive dynamic surface control (IADSC), thesis Section 2.3,
 // (2.37)–(2.76).
 //
-// The plant is augmented with an integrator, τ̇ = u (2.5):
+// Control law (the plant augmented with an integrator, τ̇ = u (2.5)):
 //   z1 = q − q_d,  ż1 = q̇ − q̇_d                                      (2.37)
 //   s1 = z2 = ż1 + c1 z1                                              (2.42)
 //   α_τ = C q̇ + G − M (c1 ż1 − q̈_d + k1∘s1/(|s1| + D) + W1 s1)       (2.61)

@@ -2,7 +2,9 @@
 // (2.5)–(2.30), with the correction of SPEC 3 to (2.17).
 //
 // The plant is augmented with an integrator, τ̇ = u (2.5), and backstepping
-// runs over z1 → z2 → z3:
+// runs over z1 → z2 → z3.
+//
+// Control law:
 //   z1 = q − q_d,  ż1 = q̇ − q̇_d                                       (2.6)
 //   z2 = ż1 + c1 z1                                                    (2.10)
 //   α2 = C(q, q̇) q̇ + G(q) + M(q) (q̈_d − c2 z2 − c1 ż1)                (2.13)

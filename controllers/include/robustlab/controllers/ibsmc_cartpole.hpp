@@ -7,6 +7,7 @@
 // not an equilibrium), and the model terms use the measured θ. θ is not
 // wrapped (see the swing-up below).
 //
+// Control law (stabilisation about the upright; the swing-up is below):
 // 1. Partial feedback linearisation (A.16): f1 = (d/m22) v + θ̇ C12 − m12 g21/m22
 //    turns the plant into ÿ = v + h1, θ̈ = m_p g l sin θ/m22 − (m12/m22) v + h2 (A.17).
 // 2. Backstepping (A.21)–(A.37), with a1 = c1 + h̄3 and a2 = c2 + h̄4:

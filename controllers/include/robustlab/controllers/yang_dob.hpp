@@ -2,7 +2,7 @@
 // Fukushima and Qin (IEEE TCST 2012), as given in the thesis, Appendix A.8,
 // (A.57)–(A.59). Used in Sections 2.3.4.2 and 3.2.4 as the comparison method.
 //
-// Each joint i is controlled from its own signals only (decentralized):
+// Control law, each joint i from its own signals only (decentralized):
 //   e = q − q_d,  r_i = ė_i + φ_i e_i
 //   u_i = −k_i r_i − ρ_i r_i³ − σ_i |ŵ_i| r_i − ŵ_i − η̂_i² r_i/(η̂_i |r_i| + δ_i)   (A.57)
 //   dη̂_i/dt = γ_i (|r_i| − ε_i η̂_i)                                        (A.58)
