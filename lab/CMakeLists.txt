@@ -6,6 +6,7 @@ add_library(robustlab_lab
   src/contact_plants.cpp
   src/run.cpp
   src/output.cpp
+  src/metric_defs.cpp
 )
 add_library(robustlab::lab ALIAS robustlab_lab)
 target_include_directories(robustlab_lab PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
