@@ -5,9 +5,10 @@ add_executable(labctl
   cmd_catalogue.cpp
   cmd_run.cpp
   cmd_hardware.cpp
+  cmd_report.cpp
 )
 target_include_directories(labctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(labctl PRIVATE robustlab_lab robustlab_hardware robustlab_warnings)
+target_link_libraries(labctl PRIVATE robustlab_lab robustlab_hardware robustlab_server robustlab_warnings)
 if(CLI11_FOUND)
   target_link_libraries(labctl PRIVATE CLI11::CLI11)
 endif()

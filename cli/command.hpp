@@ -67,5 +67,6 @@ class Commands {
 void registerCatalogueCommands(CLI::App& app, Context& ctx, Commands& commands);  // scenarios, controllers
 void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);        // run, compare
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
+void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands);     // report, metrics
 
 }  // namespace rl::cli

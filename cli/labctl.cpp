@@ -6,6 +6,7 @@
 //   labctl run SCENARIO [--controller ID] [--set NAME=VALUE]... [--duration S] [--seed N] [--csv FILE] [--json]
 //   labctl compare SCENARIO [--json]
 //   labctl hw scan|emulate|calibrate ...   (the hardware layer; see hardware/commands.hpp)
+//   labctl report RUN_ID... --db FILE [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter]
 //
 // Exit codes: 0 success, 2 bad input (unknown names, out-of-range values),
 // 3 a run diverged, 1 anything else.
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   registerCatalogueCommands(app, ctx, commands);
   registerRunCommands(app, ctx, commands);
   registerHardwareCommands(app, ctx, commands);
+  registerReportCommands(app, ctx, commands);
 
   try {
     app.parse(argc, argv);

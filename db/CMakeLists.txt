@@ -5,6 +5,7 @@ add_library(robustlab_db
   src/sqlite.cpp
   src/migrations.cpp
   src/database.cpp
+  src/run_notes.cpp
 )
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Installs what RobustLab needs on a Debian machine (only what is missing),
 # then configures and builds it. Idempotent; safe to run before every command.
-#   scripts/bootstrap.sh [--with-browser]   (--with-browser adds Debian's chromium for the e2e tests)
+#   scripts/bootstrap.sh [--with-browser]   (--with-browser adds Chromium, poppler-utils and Octave for the tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
   libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev nodejs)
-if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium); fi
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libmatio-dev nodejs)
+# Test-only tools: Chromium and its fonts (dashboard tests, PDF reports), poppler-utils (PDF
+# pages to text and PNG), Octave (loading the MATLAB export).
+if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium fonts-dejavu-core poppler-utils octave); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,6 +1,18 @@
 find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(Threads REQUIRED)
 find_package(CLI11 CONFIG QUIET)
+# MATLAB files (GET /api/runs/{id}/export.mat): Debian's libmatio-dev.
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+
+# labd's version and git revision (server/build_info.cmake, at every build;
+# -DROBUSTLAB_GIT_REVISION=... for a tree without .git).
+set(ROBUSTLAB_GIT_REVISION "" CACHE STRING "git revision to report when the source tree has no .git")
+set(ROBUSTLAB_BUILD_INFO ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
+add_custom_target(robustlab_build_info
+  COMMAND ${CMAKE_COMMAND} -DOUT=${ROBUSTLAB_BUILD_INFO} -DVERSION=${PROJECT_VERSION} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+          -DREVISION=${ROBUSTLAB_GIT_REVISION} -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${ROBUSTLAB_BUILD_INFO}
+  COMMENT "labd version and git revision" VERBATIM)
 
 # The API is a route table (src/routes.cpp) over handlers grouped by area
 # (src/handlers_<area>.cpp); api.cpp routes and guards, http_server.cpp is the transport.
@@ -17,13 +29,28 @@ add_library(robustlab_server
   src/handlers_hardware.cpp
   src/handlers_static.cpp
   src/api.cpp
-  src/report.cpp
   src/http_server.cpp
+  # Reports (HTML, PDF, MATLAB): one template used by the API and labctl.
+  src/report/text.cpp
+  src/report/ticks.cpp
+  src/report/svg_plot.cpp
+  src/report/model.cpp
+  src/report/style.cpp
+  src/report/sections_run.cpp
+  src/report/sections_setup.cpp
+  src/report/sections_results.cpp
+  src/report/plots.cpp
+  src/report/run_report.cpp
+  src/report/compare_report.cpp
+  src/report/pdf.cpp
+  src/report/mat_export.cpp
+  ${ROBUSTLAB_BUILD_INFO}
 )
 add_library(robustlab::server ALIAS robustlab_server)
+add_dependencies(robustlab_server robustlab_build_info)
 target_include_directories(robustlab_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(robustlab_server PUBLIC robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
-                      Boost::system Threads::Threads PRIVATE robustlab_warnings)
+                      Boost::system Threads::Threads PRIVATE PkgConfig::MATIO robustlab_warnings)
 
 add_executable(labd labd.cpp)
 target_link_libraries(labd PRIVATE robustlab_server robustlab_warnings)

@@ -37,6 +37,7 @@ robustlab_test(test_alloc SOURCES test_alloc.cpp LIBS robustlab_lab)
 add_subdirectory(hardware)
 add_subdirectory(db)
 add_subdirectory(cool)
+add_subdirectory(reports)
 robustlab_test(test_servo_plant SOURCES test_servo_plant.cpp LIBS robustlab_lab)
 
 # The dashboard: unit tests (vitest) and, once labd is built, the end-to-end

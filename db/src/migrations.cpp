@@ -72,6 +72,15 @@ CREATE TABLE series (
 )sql"},
     // The backend a run ran on ("sim" or "hardware").
     Migration{"0002-run-backend", "ALTER TABLE runs ADD COLUMN backend TEXT NOT NULL DEFAULT 'sim';"},
+    // The author's notes of a run, printed in its report (db/src/run_notes.cpp).
+    Migration{"0007-run-notes", R"sql(
+CREATE TABLE run_notes (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  notes TEXT NOT NULL,
+  updated_at TEXT NOT NULL,
+  updated_by TEXT NOT NULL DEFAULT ''
+);
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

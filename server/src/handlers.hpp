@@ -10,6 +10,7 @@ Response getHealth(ApiServices& svc, RouteContext& ctx);
 Response getScenarios(ApiServices& svc, RouteContext& ctx);
 Response getControllers(ApiServices& svc, RouteContext& ctx);
 Response postConditions(ApiServices& svc, RouteContext& ctx);
+Response getMetricDefinitions(ApiServices& svc, RouteContext& ctx);
 
 // handlers_runs.cpp
 Response postRun(ApiServices& svc, RouteContext& ctx);
@@ -28,7 +29,12 @@ Response getCompare(ApiServices& svc, RouteContext& ctx);
 
 // handlers_reports.cpp
 Response getRunReport(ApiServices& svc, RouteContext& ctx);
+Response getRunReportPdf(ApiServices& svc, RouteContext& ctx);
+Response getRunMat(ApiServices& svc, RouteContext& ctx);
 Response getCompareReport(ApiServices& svc, RouteContext& ctx);
+Response getCompareReportPdf(ApiServices& svc, RouteContext& ctx);
+Response getRunNotes(ApiServices& svc, RouteContext& ctx);
+Response patchRunNotes(ApiServices& svc, RouteContext& ctx);
 
 // handlers_hardware.cpp
 Response getHardware(ApiServices& svc, RouteContext& ctx);

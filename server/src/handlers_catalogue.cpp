@@ -1,16 +1,18 @@
-// GET /api/health, /api/scenarios, /api/controllers; POST /api/conditions.
+// GET /api/health, /api/scenarios, /api/controllers, /api/metrics; POST /api/conditions.
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
 #include "robustlab/controllers/registry.hpp"
+#include "robustlab/lab/metric_defs.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/build_info.hpp"
 
 namespace rl::server {
 
 using nlohmann::json;
 
 Response getHealth(ApiServices& svc, RouteContext&) {
-  return jsonResponse(200, {{"status", "ok"}, {"version", "0.1.0"}, {"runs_active", svc.runs.activeCount()}});
+  return jsonResponse(200, {{"status", "ok"}, {"version", labdVersion()}, {"revision", gitRevision()}, {"runs_active", svc.runs.activeCount()}});
 }
 
 Response getScenarios(ApiServices& svc, RouteContext&) {
@@ -46,6 +48,10 @@ Response postConditions(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
   checkKeys(body, {"scenario", "controller", "params"});
   return jsonResponse(200, conditionsAnswer(experimentOf(svc.lib, body, {})));
+}
+
+Response getMetricDefinitions(ApiServices&, RouteContext&) {
+  return jsonResponse(200, {{"metrics", lab::metricDefsJson()}});
 }
 
 }  // namespace rl::server

@@ -1,4 +1,6 @@
+pkg_check_modules(MATIO_SERVER_TEST REQUIRED IMPORTED_TARGET matio)
 # labd tests: the server as a subprocess on a free port, over real sockets.
-robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_routes.cpp LIBS robustlab_db robustlab_server)
+robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_routes.cpp test_labd_reports.cpp
+               LIBS robustlab_db robustlab_server PkgConfig::MATIO_SERVER_TEST)
 target_compile_definitions(test_server PRIVATE LABD_PATH="$<TARGET_FILE:labd>" LABCTL_PATH="$<TARGET_FILE:labctl>")
 add_dependencies(test_server labd labctl)

@@ -59,14 +59,27 @@ export const api = {
   },
   hardware: () => call<HardwareStatus>('GET', '/api/hardware'),
   estop: () => call<{ stopped: boolean; run: number | null }>('POST', '/api/hardware/estop'),
+  notes: (id: number) => call<RunNotes>('GET', `/api/runs/${id}/notes`),
+  setNotes: (id: number, notes: string) => call<RunNotes>('PATCH', `/api/runs/${id}/notes`, { notes }),
   compare: (ids: number[], maxPoints = 2000) => call<CompareResult>('GET', `/api/compare?ids=${ids.join(',')}&max_points=${maxPoints}`),
 };
+
+/** The author's notes of a run, printed in its report. */
+export type RunNotes = { run: number; notes: string; updated_at: string | null; updated_by: string | null };
+
+/** A4 everywhere but where Letter is the norm. */
+export function paperSize(lang: string = typeof navigator === 'undefined' ? '' : navigator.language): 'a4' | 'letter' {
+  return /^(en-(US|CA)|es-(MX|US)|fr-CA)$/i.test(lang) ? 'letter' : 'a4';
+}
 
 export const links = {
   csv: (id: number) => `/api/runs/${id}/export.csv`,
   json: (id: number) => `/api/runs/${id}/export.json`,
+  mat: (id: number) => `/api/runs/${id}/export.mat`,
   report: (id: number) => `/api/runs/${id}/report.html`,
+  pdf: (id: number, paper = paperSize()) => `/api/runs/${id}/report.pdf?paper=${paper}`,
   compareReport: (ids: number[]) => `/api/compare/report.html?ids=${ids.join(',')}`,
+  comparePdf: (ids: number[], paper = paperSize()) => `/api/compare/report.pdf?ids=${ids.join(',')}&paper=${paper}`,
 };
 
 export function wsUrl(id: number): string {

@@ -5,6 +5,7 @@ import { statusTone, statusWords } from '../lib/status';
 import type { JointMetrics } from '../lib/types';
 import { links } from '../api';
 import { h } from './dom';
+import { downloadPdf, notesDialog } from './notes';
 
 export const RUN_COLORS = ['#4da3ff', '#ff8a3d', '#3ddc97', '#c77dff', '#ffd23d', '#ff5c8a', '#5ce1e6', '#b0b8c4'];
 export { jointCount } from '../lib/plotdefs';
@@ -43,7 +44,22 @@ export function exportLinks(id: number): HTMLElement {
     { class: 'exports' },
     h('a', { class: 'btn btn-sm', href: links.csv(id), download: `run-${id}.csv`, 'data-export': 'csv' }, 'CSV'),
     h('a', { class: 'btn btn-sm', href: links.json(id), download: `run-${id}.json`, 'data-export': 'json' }, 'JSON'),
+    h('a', { class: 'btn btn-sm', href: links.mat(id), download: `run-${id}.mat`, 'data-export': 'mat', title: 'MATLAB / Octave: load run-N.mat' }, 'MATLAB'),
     h('a', { class: 'btn btn-sm', href: links.report(id), target: '_blank', rel: 'noopener', 'data-export': 'html' }, 'HTML report'),
+    h(
+      'a',
+      {
+        class: 'btn btn-sm',
+        href: links.pdf(id),
+        'data-export': 'pdf',
+        onclick: (e: Event) => {
+          e.preventDefault();
+          void downloadPdf(links.pdf(id), `run-${id}-report.pdf`);
+        },
+      },
+      'PDF report',
+    ),
+    h('button', { type: 'button', class: 'btn btn-sm', 'data-action': 'notes', title: 'Notes printed in the report', onclick: () => void notesDialog(id) }, 'Notes'),
   );
 }
 

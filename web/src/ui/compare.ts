@@ -9,6 +9,7 @@ import type { TimePlotDef } from '../lib/plotdefs';
 import type { CompareResult } from '../lib/types';
 import { RUN_COLORS, jointCount, statusBadge } from './common';
 import { clear, h } from './dom';
+import { downloadPdf } from './notes';
 import { PlotGroup } from './plots/group';
 
 export class CompareView {
@@ -78,6 +79,19 @@ export class CompareView {
       r.runs.map((run, i) => h('span', { class: 'legend-chip' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.scenario} · ${run.controller} `, statusBadge(run.status))),
       h('span', { class: 'spacer' }),
       h('a', { class: 'btn btn-sm', href: links.compareReport(ids), target: '_blank', rel: 'noopener', 'data-export': 'compare-html', download: `compare-${ids.join('-')}.html` }, 'Export comparison report'),
+      h(
+        'a',
+        {
+          class: 'btn btn-sm',
+          href: links.comparePdf(ids),
+          'data-export': 'compare-pdf',
+          onclick: (e: Event) => {
+            e.preventDefault();
+            void downloadPdf(links.comparePdf(ids), `compare-${ids.join('-')}.pdf`);
+          },
+        },
+        'Comparison PDF',
+      ),
     );
     const rows = comparisonRows(r.runs.map((x) => x.metrics));
     if (rows.length === 0) {

@@ -1,5 +1,14 @@
-// Self-contained HTML reports: scenario, gains, events, metrics, stability
-// conditions and plots as inline SVG (no scripts, no external resources).
+// Run reports and comparison reports: one template (server/src/report/) used
+// by the page (GET /api/runs/{id}/report.html), the PDF (report.pdf, the same
+// HTML printed by headless Chromium, pdf.hpp) and `labctl report`.
+//
+// A report is self-contained HTML (no scripts, no external resources) with a
+// print stylesheet: who ran it, when, with which labd, on which backend; the
+// preset with its thesis reference; plant, nominal model, sensing and timing;
+// the controller's law as its header states it; gains and every change;
+// stability conditions; metrics with units and definitions per joint; vector
+// plots of q against q_d, e, τ and the controller's signals with the run's
+// events labelled; the grade and the author's notes where there are.
 #pragma once
 
 #include "robustlab/lab/recorder.hpp"
@@ -7,24 +16,42 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace rl::server {
 
 struct ReportRun {
-  nlohmann::json detail;          // detailJson() of the run
-  const lab::Recorder* series;    // its samples
+  // detailJson() of the run, plus what other features store with it, read
+  // when present: "notes" (the author's, a string), "owner"/"user", "course",
+  // "exercise", "task", "grade", "hardware" (bus health), events with a "kind".
+  nlohmann::json detail;
+  const lab::Recorder* series = nullptr;  // its samples
+  std::size_t rows = 0;                   // rows to use; 0: every published row
 };
 
-std::string runReportHtml(const ReportRun& run, const lab::Scenario* scenario);
-std::string compareReportHtml(const std::vector<ReportRun>& runs, const lab::Scenario* scenario);
+enum class Paper { a4, letter };
+// "a4" / "letter" (any case); nullopt otherwise.
+std::optional<Paper> parsePaper(std::string_view s);
+std::string_view paperName(Paper p);
 
-// Min–max decimation: at most `buckets` pairs (min, max) per channel, in time
-// order, over rows [first, last). Returns the row indices to keep for `channel`.
-std::vector<std::size_t> minMaxRows(const lab::Recorder& rec, std::size_t channel, std::size_t first, std::size_t last,
-                                    std::size_t buckets);
+struct ReportOptions {
+  Paper paper = Paper::a4;      // the printed page size (@page)
+  std::string generatedAt;      // ISO 8601 UTC; empty: now
+};
 
-std::string htmlEscape(const std::string& s);
+using ScenarioLookup = std::function<const lab::Scenario*(const std::string& id)>;
+
+std::string runReportHtml(const ReportRun& run, const lab::Scenario* scenario, const ReportOptions& options = {});
+// 2 to 8 runs, the first is the reference of the ratios.
+std::string compareReportHtml(const std::vector<ReportRun>& runs, const ScenarioLookup& scenarios,
+                              const ReportOptions& options = {});
+
+// The report's title as it appears on its first page.
+std::string runReportTitle(const nlohmann::json& detail);
+std::string compareReportTitle(const std::vector<ReportRun>& runs);
 
 }  // namespace rl::server

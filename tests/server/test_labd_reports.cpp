@@ -1,0 +1,240 @@
+// Reports through labd and labctl, end to end: the HTML page, the author's
+// notes (PATCH, printed in the report), the PDF (printed by Chromium where it
+// is installed, a clear 503 where it is not), the MATLAB file, comparison
+// reports, and `labctl report --db` writing the same report from the database.
+#include "labd_client.hpp"
+
+#include "robustlab/server/pdf.hpp"
+
+#include <gtest/gtest.h>
+#include <matio.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+using namespace labd_test;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+long long startFast(unsigned short port, json body) {
+  body["mode"] = "fast";
+  if (!body.contains("scenario")) body["scenario"] = "ch2-regulation";
+  if (!body.contains("duration")) body["duration"] = 0.5;
+  const auto r = post(port, "/api/runs", body);
+  EXPECT_EQ(r.status, 201) << r.body;
+  return r.j().value("id", 0LL);
+}
+
+json waitStored(unsigned short port, long long id) {
+  json j;
+  for (int i = 0; i < 1500; ++i) {
+    j = get(port, "/api/runs/" + std::to_string(id)).j();
+    if (j.value("stored", false)) return j;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return j;
+}
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+void writeFile(const fs::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary);
+  out << s;
+}
+
+bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
+
+std::string pdfText(const fs::path& pdf) {
+  const fs::path txt = pdf.string() + ".txt";
+  std::system(("pdftotext -layout '" + pdf.string() + "' '" + txt.string() + "' 2>/dev/null").c_str());
+  return readFile(txt);
+}
+
+std::string pdfInfo(const fs::path& pdf) {
+  const fs::path txt = pdf.string() + ".info";
+  std::system(("pdfinfo '" + pdf.string() + "' > '" + txt.string() + "' 2>/dev/null").c_str());
+  return readFile(txt);
+}
+
+struct Fixture {
+  fs::path db = tempDb("reports");
+  fs::path dir = db.parent_path();
+};
+
+TEST(LabdReports, HtmlReportWithNotesAndEveryPart) {
+  Fixture f;
+  Labd d(f.db);
+  const auto p = d.port();
+  const long long id = startFast(p, {{"controller", "ibsmc"}});
+  waitStored(p, id);
+  const std::string base = "/api/runs/" + std::to_string(id);
+  // Notes: none, then set, then printed (escaped) in the report.
+  auto n = get(p, base + "/notes");
+  ASSERT_EQ(n.status, 200) << n.body;
+  EXPECT_EQ(n.j()["notes"], "");
+  auto set = request(p, http::verb::patch, base + "/notes", json{{"notes", "Settles in 0.4 s; k <= 8 chatters less."}}.dump());
+  ASSERT_EQ(set.status, 200) << set.body;
+  EXPECT_EQ(set.j()["notes"], "Settles in 0.4 s; k <= 8 chatters less.");
+  EXPECT_FALSE(set.j()["updated_at"].is_null());
+  EXPECT_EQ(get(p, base + "/notes").j()["notes"], "Settles in 0.4 s; k <= 8 chatters less.");
+  // Bad notes: a clear 400 naming what is allowed.
+  auto bad = request(p, http::verb::patch, base + "/notes", json{{"notes", 3}}.dump());
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_NE(bad.body.find("must be a string"), std::string::npos);
+  auto unknown = request(p, http::verb::patch, base + "/notes", json{{"note", "x"}}.dump());
+  EXPECT_EQ(unknown.status, 400);
+  auto tooLong = request(p, http::verb::patch, base + "/notes", json{{"notes", std::string(20001, 'x')}}.dump());
+  EXPECT_EQ(tooLong.status, 400);
+  EXPECT_EQ(request(p, http::verb::patch, "/api/runs/999999/notes", json{{"notes", "x"}}.dump()).status, 404);
+
+  const auto r = get(p, base + "/report.html");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.contentType, "text/html; charset=utf-8");
+  const auto& h = r.body;
+  EXPECT_NE(h.find("<h1>Run " + std::to_string(id) + ": Integral backstepping sliding mode control</h1>"), std::string::npos);
+  EXPECT_NE(h.find("k &lt;= 8 chatters less."), std::string::npos);
+  EXPECT_NE(h.find("Sections 2.2.4.2 and 2.3.4.1"), std::string::npos);
+  EXPECT_NE(h.find("(2.19)"), std::string::npos);
+  EXPECT_NE(h.find("labd 0.1.0, revision"), std::string::npos);
+  EXPECT_NE(h.find("data-figure=\"signal:"), std::string::npos);
+  EXPECT_NE(h.find("@page { size: A4"), std::string::npos);
+  EXPECT_NE(get(p, base + "/report.html?paper=letter").body.find("@page { size: Letter"), std::string::npos);
+  const auto badPaper = get(p, base + "/report.html?paper=a5");
+  EXPECT_EQ(badPaper.status, 400);
+  EXPECT_NE(badPaper.body.find("a4, letter"), std::string::npos);
+  // The metric definitions the report uses are served to the dashboard.
+  const auto defs = get(p, "/api/metrics").j();
+  ASSERT_TRUE(defs["metrics"].is_array());
+  EXPECT_EQ(defs["metrics"][0]["name"], "rise_time");
+  const auto health = get(p, "/api/health").j();
+  EXPECT_EQ(health["version"], "0.1.0");
+  EXPECT_TRUE(health["revision"].is_string());
+}
+
+TEST(LabdReports, PdfOfARunAndOfAComparisonOrAClearReason) {
+  Fixture f;
+  Labd d(f.db);
+  const auto p = d.port();
+  const long long a = startFast(p, {{"controller", "ibsmc"}}), b = startFast(p, {{"controller", "smc"}});
+  waitStored(p, a);
+  waitStored(p, b);
+  const auto r = get(p, "/api/runs/" + std::to_string(a) + "/report.pdf?paper=letter");
+  if (!rl::server::findChromium()) {
+    ASSERT_EQ(r.status, 503) << r.body;
+    EXPECT_EQ(r.j()["error"], "pdf_unavailable");
+    EXPECT_NE(r.body.find("apt-get install chromium"), std::string::npos);
+    GTEST_SKIP() << "Chromium is not installed: the 503 and its reason were checked";
+  }
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.contentType, "application/pdf");
+  ASSERT_EQ(r.body.rfind("%PDF-", 0), 0u);
+  const fs::path pdf = f.dir / "run.pdf";
+  writeFile(pdf, r.body);
+  if (have("pdftotext")) {
+    EXPECT_NE(pdfText(pdf).find("Run " + std::to_string(a) + ": Integral backstepping sliding mode control"), std::string::npos);
+    EXPECT_NE(pdfInfo(pdf).find("(letter)"), std::string::npos) << pdfInfo(pdf);
+  }
+  const auto c = get(p, "/api/compare/report.pdf?ids=" + std::to_string(a) + "," + std::to_string(b));
+  ASSERT_EQ(c.status, 200) << c.body;
+  const fs::path cpdf = f.dir / "compare.pdf";
+  writeFile(cpdf, c.body);
+  if (have("pdftotext")) {
+    EXPECT_NE(pdfText(cpdf).find("Comparison of runs " + std::to_string(a) + " and " + std::to_string(b)), std::string::npos);
+    EXPECT_NE(pdfInfo(cpdf).find("(A4)"), std::string::npos);
+  }
+}
+
+TEST(LabdReports, ComparisonNeedsTwoToEightRuns) {
+  Fixture f;
+  Labd d(f.db);
+  const auto p = d.port();
+  const long long a = startFast(p, {}), b = startFast(p, {{"controller", "smc"}});
+  waitStored(p, a);
+  waitStored(p, b);
+  const auto one = get(p, "/api/compare/report.html?ids=" + std::to_string(a));
+  EXPECT_EQ(one.status, 400);
+  EXPECT_NE(one.body.find("2 to 8 runs"), std::string::npos);
+  const auto two = get(p, "/api/compare/report.html?ids=" + std::to_string(a) + "," + std::to_string(b));
+  ASSERT_EQ(two.status, 200);
+  EXPECT_NE(two.body.find("<h2>Gains</h2>"), std::string::npos);
+  EXPECT_NE(two.body.find("★"), std::string::npos);
+  EXPECT_EQ(get(p, "/api/compare/report.html?ids=1,2,3,4,5,6,7,8,9").status, 400);
+}
+
+TEST(LabdReports, MatlabFileHoldsTheStoredSamples) {
+  Fixture f;
+  Labd d(f.db);
+  const auto p = d.port();
+  const long long id = startFast(p, {{"controller", "ibsmc"}});
+  waitStored(p, id);
+  const auto r = get(p, "/api/runs/" + std::to_string(id) + "/export.mat");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.contentType, "application/x-matlab-data");
+  const fs::path file = f.dir / "run.mat";
+  writeFile(file, r.body);
+  const auto series = get(p, "/api/runs/" + std::to_string(id) + "/export.json").j();
+  mat_t* mat = Mat_Open(file.c_str(), MAT_ACC_RDONLY);
+  ASSERT_NE(mat, nullptr);
+  const auto& channels = series["channels"];
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const std::string name = channels[c]["name"];
+    matvar_t* v = Mat_VarRead(mat, name.c_str());
+    ASSERT_NE(v, nullptr) << name;
+    const auto& col = series["data"][c];
+    ASSERT_EQ(v->dims[0], col.size()) << name;
+    const auto* x = static_cast<const double*>(v->data);
+    for (std::size_t i = 0; i < col.size(); i += 97) ASSERT_EQ(x[i], col[i].get<double>()) << name << "[" << i << "]";
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+}
+
+TEST(LabctlReport, WritesTheReportFromTheDatabase) {
+  Fixture f;
+  long long id = 0, id2 = 0;
+  {
+    Labd d(f.db);
+    id = startFast(d.port(), {{"controller", "ibsmc"}});
+    id2 = startFast(d.port(), {{"controller", "smc"}});
+    waitStored(d.port(), id);
+    waitStored(d.port(), id2);
+    request(d.port(), http::verb::patch, "/api/runs/" + std::to_string(id) + "/notes", json{{"notes", "from labctl"}}.dump());
+  }
+  const fs::path html = f.dir / "cli.html", mat = f.dir / "cli.mat", pdf = f.dir / "cli.pdf", out = f.dir / "cli.out";
+  const std::string labctl = LABCTL_PATH;
+  auto run = [&](const std::string& args) {
+    return std::system((labctl + " report " + args + " > '" + out.string() + "' 2>&1").c_str());
+  };
+  ASSERT_EQ(run(std::to_string(id) + " --db '" + f.db.string() + "' --html '" + html.string() + "' --mat '" + mat.string() + "'"), 0)
+      << readFile(out);
+  const std::string h = readFile(html);
+  EXPECT_NE(h.find("<h1>Run " + std::to_string(id) + ": Integral backstepping sliding mode control</h1>"), std::string::npos);
+  EXPECT_NE(h.find("from labctl"), std::string::npos);
+  EXPECT_EQ(readFile(mat).substr(0, 6), "MATLAB");
+  // Bad input: exit 2 with the reason.
+  EXPECT_EQ(WEXITSTATUS(run("999 --db '" + f.db.string() + "'")), 2);
+  EXPECT_NE(readFile(out).find("there is no run 999"), std::string::npos);
+  EXPECT_EQ(WEXITSTATUS(run(std::to_string(id) + " --db '" + f.db.string() + "' --paper a5")), 2);
+  EXPECT_EQ(WEXITSTATUS(run(std::to_string(id) + " --db '" + (f.dir / "nope.db").string() + "'")), 2);
+  // The PDF, A4 by default; a comparison from two ids.
+  const int rc = run(std::to_string(id) + " " + std::to_string(id2) + " --db '" + f.db.string() + "' --pdf '" + pdf.string() + "'");
+  if (!rl::server::findChromium()) {
+    EXPECT_EQ(WEXITSTATUS(rc), 2);
+    EXPECT_NE(readFile(out).find("apt-get install chromium"), std::string::npos);
+    GTEST_SKIP() << "Chromium is not installed: the reason was checked";
+  }
+  ASSERT_EQ(rc, 0) << readFile(out);
+  EXPECT_EQ(readFile(pdf).substr(0, 5), "%PDF-");
+  if (have("pdftotext"))
+    EXPECT_NE(pdfText(pdf).find("Comparison of runs " + std::to_string(id) + " and " + std::to_string(id2)), std::string::npos);
+}
+
+}  // namespace
