@@ -5,7 +5,7 @@
 #include "command.hpp"
 
 #include "robustlab/db/database.hpp"
-#include "robustlab/db/run_notes.hpp"
+#include "robustlab/db/history.hpp"
 #include "robustlab/lab/metric_defs.hpp"
 #include "robustlab/server/mat_export.hpp"
 #include "robustlab/server/pdf.hpp"
@@ -77,7 +77,9 @@ void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands) {
       if (!rec) throw BadInput("there is no run " + std::to_string(id) + " in '" + a->db + "'");
       series.push_back(database.loadSeries(id));
       json detail = server::detailJson(*rec);
-      if (auto n = db::getRunNotes(database, id)) detail["report_notes"] = n->text;
+      const auto notes = db::getAnnotations(database, id);
+      if (!notes.notes.empty()) detail["report_notes"] = notes.notes;
+      if (!notes.tags.empty()) detail["tags"] = notes.tags;
       runs.push_back({std::move(detail), series.back().get(), 0});
     }
     const auto& lib = ctx.library();

@@ -1,9 +1,9 @@
 // Reports of a run and of several runs (server/src/report/): HTML, PDF and
-// MATLAB, and the author's notes the report prints.
+// MATLAB. The author's notes are the run's annotations (PUT /api/runs/{id}/annotations).
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
-#include "robustlab/db/run_notes.hpp"
+#include "robustlab/db/history.hpp"
 #include "robustlab/server/mat_export.hpp"
 #include "robustlab/server/pdf.hpp"
 #include "robustlab/server/report.hpp"
@@ -25,10 +25,12 @@ ReportOptions reportOptions(const RouteContext& ctx) {
   return opt;
 }
 
-// The run's detail for a report: the record plus its notes.
+// The run's detail for a report: the record plus its tags and notes.
 json reportDetail(ApiServices& svc, const RunData& d) {
   json j = detailJson(d.record);
-  if (auto n = db::getRunNotes(svc.db, d.record.id)) j["report_notes"] = n->text;
+  const auto a = db::getAnnotations(svc.db, d.record.id);
+  if (!a.notes.empty()) j["report_notes"] = a.notes;
+  if (!a.tags.empty()) j["tags"] = a.tags;
   return j;
 }
 
@@ -73,13 +75,6 @@ std::string idsText(const std::vector<RunData>& data) {
   return s;
 }
 
-json notesJson(long long id, const std::optional<db::RunNotes>& n) {
-  return {{"run", id},
-          {"notes", n ? n->text : std::string()},
-          {"updated_at", n ? json(n->updatedAt) : json()},
-          {"updated_by", n && !n->updatedBy.empty() ? json(n->updatedBy) : json()}};
-}
-
 }  // namespace
 
 Response getRunReport(ApiServices& svc, RouteContext& ctx) {
@@ -120,32 +115,6 @@ Response getCompareReportPdf(ApiServices& svc, RouteContext& ctx) {
   const auto rr = compareInput(svc, ctx, data);
   const auto html = compareReportHtml(rr, [&](const std::string& id) { return svc.lib.find(id); }, opt);
   return pdfResponse(html, "compare-" + idsText(data) + ".pdf");
-}
-
-Response getRunNotes(ApiServices& svc, RouteContext& ctx) {
-  const long long id = ctx.idParam();
-  runData(svc, id, false);  // 404 when there is no such run
-  return jsonResponse(200, notesJson(id, db::getRunNotes(svc.db, id)));
-}
-
-Response patchRunNotes(ApiServices& svc, RouteContext& ctx) {
-  const long long id = ctx.idParam();
-  runData(svc, id, false);
-  const json body = parseBody(ctx.req.body);
-  checkKeys(body, {"notes"});
-  if (!body.contains("notes") || !body["notes"].is_string())
-    throw ApiError(400, "wrong_type", "send {\"notes\": \"text\"}; 'notes' must be a string (empty removes them)");
-  const std::string text = body["notes"].get<std::string>();
-  if (text.size() > db::kMaxRunNotesBytes)
-    throw ApiError(400, "out_of_range", "notes of " + std::to_string(text.size()) + " bytes; allowed: at most " +
-                                            std::to_string(db::kMaxRunNotesBytes));
-  try {
-    const auto n = db::setRunNotes(svc.db, id, text, "");
-    return jsonResponse(200, notesJson(id, text.empty() ? std::nullopt : std::optional<db::RunNotes>(n)));
-  } catch (const db::DbError&) {
-    // A live run is in the database from its start; a run deleted meanwhile is not.
-    throw ApiError(404, "not_found", "there is no run " + std::to_string(id));
-  }
 }
 
 }  // namespace rl::server

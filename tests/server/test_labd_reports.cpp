@@ -1,6 +1,6 @@
-// Reports through labd and labctl, end to end: the HTML page, the author's
-// notes (PATCH, printed in the report), the PDF (printed by Chromium where it
-// is installed, a clear 503 where it is not), the MATLAB file, comparison
+// Reports through labd and labctl, end to end: the HTML page with the
+// author's notes (the run's annotations), the PDF (printed by Chromium where
+// it is installed, a clear 503 where it is not), the MATLAB file, comparison
 // reports, and `labctl report --db` writing the same report from the database.
 #include "labd_client.hpp"
 
@@ -76,31 +76,17 @@ TEST(LabdReports, HtmlReportWithNotesAndEveryPart) {
   const long long id = startFast(p, {{"controller", "ibsmc"}});
   waitStored(p, id);
   const std::string base = "/api/runs/" + std::to_string(id);
-  // Notes: none, then set, then printed (escaped) in the report.
-  auto n = get(p, base + "/notes");
-  ASSERT_EQ(n.status, 200) << n.body;
-  EXPECT_EQ(n.j()["notes"], "");
-  auto set = request(p, http::verb::patch, base + "/notes", json{{"notes", "Settles in 0.4 s; k <= 8 chatters less."}}.dump());
+  // The author's notes (the run's annotations) are printed, escaped, in the report; so are its tags.
+  auto set = request(p, http::verb::put, base + "/annotations",
+                     json{{"notes", "Settles in 0.4 s; k <= 8 chatters less."}, {"tags", {"lab 1"}}}.dump());
   ASSERT_EQ(set.status, 200) << set.body;
-  EXPECT_EQ(set.j()["notes"], "Settles in 0.4 s; k <= 8 chatters less.");
-  EXPECT_FALSE(set.j()["updated_at"].is_null());
-  EXPECT_EQ(get(p, base + "/notes").j()["notes"], "Settles in 0.4 s; k <= 8 chatters less.");
-  // Bad notes: a clear 400 naming what is allowed.
-  auto bad = request(p, http::verb::patch, base + "/notes", json{{"notes", 3}}.dump());
-  EXPECT_EQ(bad.status, 400);
-  EXPECT_NE(bad.body.find("must be a string"), std::string::npos);
-  auto unknown = request(p, http::verb::patch, base + "/notes", json{{"note", "x"}}.dump());
-  EXPECT_EQ(unknown.status, 400);
-  auto tooLong = request(p, http::verb::patch, base + "/notes", json{{"notes", std::string(20001, 'x')}}.dump());
-  EXPECT_EQ(tooLong.status, 400);
-  EXPECT_EQ(request(p, http::verb::patch, "/api/runs/999999/notes", json{{"notes", "x"}}.dump()).status, 404);
-
   const auto r = get(p, base + "/report.html");
   ASSERT_EQ(r.status, 200);
   EXPECT_EQ(r.contentType, "text/html; charset=utf-8");
   const auto& h = r.body;
   EXPECT_NE(h.find("<h1>Run " + std::to_string(id) + ": Integral backstepping sliding mode control</h1>"), std::string::npos);
   EXPECT_NE(h.find("k &lt;= 8 chatters less."), std::string::npos);
+  EXPECT_NE(h.find("<th scope=\"row\">Tags</th><td>lab 1</td>"), std::string::npos);
   EXPECT_NE(h.find("Sections 2.2.4.2 and 2.3.4.1"), std::string::npos);
   EXPECT_NE(h.find("(2.19)"), std::string::npos);
   EXPECT_NE(h.find("labd 0.1.0, revision"), std::string::npos);
@@ -206,7 +192,7 @@ TEST(LabctlReport, WritesTheReportFromTheDatabase) {
     id2 = startFast(d.port(), {{"controller", "smc"}});
     waitStored(d.port(), id);
     waitStored(d.port(), id2);
-    request(d.port(), http::verb::patch, "/api/runs/" + std::to_string(id) + "/notes", json{{"notes", "from labctl"}}.dump());
+    request(d.port(), http::verb::put, "/api/runs/" + std::to_string(id) + "/annotations", json{{"notes", "from labctl"}}.dump());
   }
   const fs::path html = f.dir / "cli.html", mat = f.dir / "cli.mat", pdf = f.dir / "cli.pdf", out = f.dir / "cli.out";
   const std::string labctl = LABCTL_PATH;

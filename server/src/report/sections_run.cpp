@@ -58,6 +58,11 @@ std::string summarySection(const RunView& v, const ReportOptions& opt) {
   if (auto s = field(d, {"course", "class"}); !s.empty()) t += row("Course", esc(s));
   if (auto s = field(d, {"exercise"}); !s.empty()) t += row("Exercise", esc(s));
   if (auto s = field(d, {"task"}); !s.empty()) t += row("Task", esc(s));
+  if (d.contains("tags") && d["tags"].is_array() && !d["tags"].empty()) {
+    std::string tags;
+    for (const auto& x : d["tags"]) tags += (tags.empty() ? "" : ", ") + labelOf(x);
+    t += row("Tags", esc(tags));
+  }
   std::string when = "started " + esc(readableTime(d.value("created_at", std::string())));
   if (d.contains("ended_at") && d["ended_at"].is_string()) when += ", ended " + esc(readableTime(d["ended_at"].get<std::string>()));
   t += row("Date", when);

@@ -3,7 +3,7 @@
 import { api } from '../api';
 import { h, toast } from './dom';
 
-/** Opens a dialog to read and edit the run's notes; saves with PATCH /api/runs/{id}/notes. */
+/** Opens a dialog to read and edit the run's notes; saves them with PUT /api/runs/{id}/annotations (tags kept). */
 export async function notesDialog(id: number): Promise<void> {
   let current = '';
   try {
@@ -12,7 +12,7 @@ export async function notesDialog(id: number): Promise<void> {
     toast(`Could not read the notes of run ${id}: ${(e as Error).message}`, 'error');
     return;
   }
-  const area = h('textarea', { class: 'notes-text', rows: 10, maxlength: 20000, 'aria-label': `Notes of run ${id}`, 'data-testid': 'notes-text' });
+  const area = h('textarea', { class: 'notes-text', rows: 10, maxlength: 4000, 'aria-label': `Notes of run ${id}`, 'data-testid': 'notes-text' });
   area.value = current;
   const save = h('button', { type: 'button', class: 'btn btn-primary', 'data-action': 'save-notes' }, 'Save');
   const cancel = h('button', { type: 'button', class: 'btn', 'data-action': 'cancel' }, 'Cancel');
