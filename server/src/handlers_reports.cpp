@@ -71,7 +71,10 @@ std::vector<ReportRun> compareInput(ApiServices& svc, RouteContext& ctx, std::ve
 
 std::string idsText(const std::vector<RunData>& data) {
   std::string s;
-  for (const auto& d : data) s += (s.empty() ? "" : "-") + std::to_string(d.record.id);
+  for (const auto& d : data) {
+    if (!s.empty()) s += '-';
+    s += std::to_string(d.record.id);
+  }
   return s;
 }
 

@@ -72,6 +72,18 @@ TEST(Numbers, ReadableWithoutExponentNotation) {
   EXPECT_EQ(values(json::array({8, 12.5})), "8, 12.5");
 }
 
+TEST(PlainWords, InternalSpecificationReferencesAreLeftOut) {
+  EXPECT_EQ(plain("the two-link point-mass arm (SPEC 2.1) goes"), "the two-link point-mass arm goes");
+  EXPECT_EQ(plain("arm (SPEC 2.1, J1 = J2 = 5 kg·m²). The"), "arm (J1 = J2 = 5 kg·m²). The");
+  EXPECT_EQ(plain("(joints 1R, 4R, 7R; SPEC 2.4) driven"), "(joints 1R, 4R, 7R) driven");
+  EXPECT_EQ(plain("servos (SPEC 2.6: P loop with k_p = 23)"), "servos (P loop with k_p = 23)");
+  EXPECT_EQ(plain("is not physical; SPEC 4). Torques"), "is not physical). Torques");
+  EXPECT_EQ(plain("(2.5)–(2.30), (2.17) corrected per SPEC 3"), "(2.5)–(2.30), (2.17)");
+  EXPECT_EQ(plain("(A.76), SPEC 3"), "(A.76)");
+  EXPECT_EQ(plain("SPEC 3"), "");
+  EXPECT_EQ(plain("no reference here"), "no reference here");
+}
+
 TEST(Plot, VectorLinesDistinctWithoutColourAndEventsTagged) {
   PlotSpec spec;
   spec.id = "t";

@@ -155,8 +155,7 @@ TEST(PresetReports, ComparisonMarksTheBestAndTheRatioToTheFirst) {
   EXPECT_NE(h.find("run 1 (smc)"), std::string::npos);
   EXPECT_NE(h.find("qd1 reference"), std::string::npos);
   EXPECT_NE(h.find("Integral backstepping sliding mode control"), std::string::npos);
-  EXPECT_NE(h.find("Conventional first-order sliding mode control") == std::string::npos ? h.find("Conventional") : 0,
-            std::string::npos);
+  EXPECT_NE(h.find("Conventional sliding mode control"), std::string::npos);
 }
 
 // One document holding every preset's report, each from a new page.

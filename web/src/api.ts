@@ -59,13 +59,8 @@ export const api = {
   },
   hardware: () => call<HardwareStatus>('GET', '/api/hardware'),
   estop: () => call<{ stopped: boolean; run: number | null }>('POST', '/api/hardware/estop'),
-  notes: (id: number) => call<RunNotes>('GET', `/api/runs/${id}/annotations`),
-  setNotes: (id: number, notes: string) => call<RunNotes>('PUT', `/api/runs/${id}/annotations`, { notes }),
   compare: (ids: number[], maxPoints = 2000) => call<CompareResult>('GET', `/api/compare?ids=${ids.join(',')}&max_points=${maxPoints}`),
 };
-
-/** The run's annotations: the author's notes (printed in its report) and tags. */
-export type RunNotes = { tags: string[]; notes: string; updated_at: string | null };
 
 /** A4 everywhere but where Letter is the norm. */
 export function paperSize(lang: string = typeof navigator === 'undefined' ? '' : navigator.language): 'a4' | 'letter' {

@@ -160,7 +160,7 @@ std::string compareReportHtml(const std::vector<ReportRun>& runs, const Scenario
   for (const auto& v : vs)
     if (seenScenario.insert(v.d->value("scenario", std::string())).second)
       subtitle += (subtitle.empty() ? "" : "; ") + (v.scenario ? v.scenario->title : v.d->value("scenario", std::string()));
-  out += "<p class=\"subtitle\">" + esc(subtitle) + "</p>";
+  out += "<p class=\"subtitle\">" + txt(subtitle) + "</p>";
   out += "<h2>Runs</h2>" + runsTable(vs);
   seenScenario.clear();
   for (const auto& v : vs)

@@ -131,7 +131,8 @@ std::string htmlToPdf(const std::string& html, const PdfOptions& opt) {
     if (!f) throw PdfError(PdfError::Kind::failed, "cannot write the report for Chromium (disk full?)");
   }
   // Flags: a fresh profile, no network chatter (the machine may have no
-  // network), no scripts (the report has none), no header or footer lines.
+  // network), no header or footer lines. The report itself forbids scripts
+  // and every outside resource (its Content-Security-Policy).
   std::vector<std::string> args = {chromium.string(),
                                    "--headless",
                                    "--no-sandbox",
@@ -145,10 +146,8 @@ std::string htmlToPdf(const std::string& html, const PdfOptions& opt) {
                                    "--disable-default-apps",
                                    "--mute-audio",
                                    "--hide-scrollbars",
-                                   "--blink-settings=scriptEnabled=false",
                                    "--user-data-dir=" + (dir.path / "profile").string(),
                                    "--no-pdf-header-footer",
-                                   "--print-to-pdf-no-header",
                                    "--print-to-pdf=" + out.string(),
                                    "file://" + page.string()};
   std::vector<char*> argv;

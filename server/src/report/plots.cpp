@@ -56,7 +56,9 @@ std::string baseDescription(const lab::Channel& c) {
 std::string jointSuffix(const std::vector<std::string>& joints, int j) {
   if (j < 0 || static_cast<std::size_t>(j) >= joints.size()) return {};
   const auto& n = joints[static_cast<std::size_t>(j)];
-  if (n == "q" + std::to_string(j + 1)) return {};
+  std::string plainName = "q";  // (appending: GCC 12's -Wrestrict misfires on "q" + std::string)
+  plainName += std::to_string(j + 1);
+  if (n == plainName) return {};
   return " (" + n + ")";
 }
 
@@ -113,9 +115,15 @@ std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<
         const std::string jn = c->joint >= 0 ? "Joint " + std::to_string(c->joint + 1) + jointSuffix(joints, c->joint) : c->name;
         p.lines.push_back({c->name, c->name + (withRef ? " measured" : "")});
         if (withRef) {
+          std::string ref;
           for (const auto& r : ch)
-            if (r.group == g + "_d" && r.joint == c->joint) p.lines.push_back({r.name, r.name + " reference", true});
-          p.caption = (g == "x" ? "Axis " + std::to_string(c->joint + 1) : jn) + ": " + groupCaption(g) + " against the reference";
+            if (r.group == g + "_d" && r.joint == c->joint) {
+              p.lines.push_back({r.name, r.name + " reference", true});
+              ref = r.name;
+            }
+          const std::string noun = g == "q" ? "position" : g == "x" ? "tool position" : groupCaption(g);
+          p.caption = (g == "x" ? "Axis " + std::to_string(c->joint + 1) : jn) + ": " + noun + " " + c->name +
+                      " and its reference " + ref;
         } else {
           p.caption = groupCaption(g) + ", " + (c->joint >= 0 ? jn : c->name);
         }
@@ -155,7 +163,7 @@ std::vector<PlotMarker> markersOf(const std::vector<RunEvent>& events, bool plan
 
 std::string figureHtml(int number, const FigurePlan& p, const PlotSpec& spec, const std::string& note) {
   return "<figure data-figure=\"" + esc(p.key) + "\">" + svgPlot(spec) + "<figcaption><b>Figure " + std::to_string(number) +
-         ".</b> " + esc(p.caption) + " [" + esc(p.unit) + "]." + note + "</figcaption></figure>\n";
+         ".</b> " + txt(p.caption) + " [" + esc(p.unit) + "]." + note + "</figcaption></figure>\n";
 }
 
 // Line styles of the runs of a comparison; style 5 (black, dashed) is the reference's.
@@ -178,7 +186,7 @@ std::string plotsSection(const RunView& v) {
   int n = 0;
   for (const auto& p : planFigures(rec, v.joints, false)) {
     PlotSpec spec;
-    spec.id = "r" + std::to_string(v.id) + "-" + std::to_string(n);
+    spec.id = std::string("r") + std::to_string(v.id) + "-" + std::to_string(n);
     spec.quantity = p.quantity;
     spec.unit = p.unit;
     spec.t0 = v.t0;

@@ -32,7 +32,7 @@ std::string runReportHtml(const ReportRun& run, const lab::Scenario* scenario, c
   const std::string title = runReportTitle(run.detail);
   std::string out = pageStart("RobustLab — " + title, opt.paper);
   out += "<h1>" + esc(title) + "</h1>";
-  out += "<p class=\"subtitle\">" + esc(scenario ? scenario->title : run.detail.value("scenario", std::string())) + "</p>";
+  out += "<p class=\"subtitle\">" + txt(scenario ? scenario->title : run.detail.value("scenario", std::string())) + "</p>";
   out += summarySection(v, opt);
   out += notesSection(v);
   out += gradeSection(v);

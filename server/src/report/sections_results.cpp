@@ -36,7 +36,7 @@ std::string eventsSection(const RunView& v) {
     std::string t = num(e.t, 6);
     if (e.tEnd >= 0) t += " – " + num(e.tEnd, 6);
     out += "<tr><td>" + esc(e.tag) + "</td><td class=\"num\">" + t + "</td><td>" + esc(kindWords(e.kind)) + "</td><td>" +
-           (e.strong ? "<b>" + esc(e.what) + "</b>" : esc(e.what)) + "</td>" + (anyWho ? "<td>" + esc(e.who) + "</td>" : "") +
+           (e.strong ? "<b>" + txt(e.what) + "</b>" : txt(e.what)) + "</td>" + (anyWho ? "<td>" + esc(e.who) + "</td>" : "") +
            "</tr>";
   }
   return out + "</tbody></table>";
@@ -48,9 +48,9 @@ std::string conditionsTable(const json& cs) {
                     "<th class=\"num\">margin</th><th>evaluated with</th></tr></thead><tbody>";
   for (const auto& c : cs) {
     const bool holds = c.value("holds", false);
-    out += "<tr><td>" + esc(c.value("statement", std::string())) + "</td><td>" + esc(c.value("equation", std::string())) +
+    out += "<tr><td>" + txt(c.value("statement", std::string())) + "</td><td>" + txt(c.value("equation", std::string())) +
            "</td><td class=\"" + (holds ? "verdict-ok\">✓ holds" : "verdict-bad\">✗ fails") + "</td><td class=\"num\">" +
-           num(c.value("margin", 0.0)) + "</td><td class=\"small\">" + esc(c.value("detail", std::string())) + "</td></tr>";
+           num(c.value("margin", 0.0)) + "</td><td class=\"small\">" + txt(c.value("detail", std::string())) + "</td></tr>";
   }
   return out + "</tbody></table>";
 }

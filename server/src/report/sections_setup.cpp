@@ -57,12 +57,12 @@ std::string plantTypeText(const std::string& type) {
 
 std::string presetSection(const lab::Scenario* s, const std::string& scenarioId) {
   if (!s) return "<h2>Experiment</h2><p>Preset <b>" + esc(scenarioId) + "</b> (not in this labd's presets; its set-up cannot be shown).</p>";
-  std::string out = "<h2>Experiment</h2><p><b>" + esc(s->title) + "</b> (preset <code>" + esc(s->id) + "</code>)</p>";
-  if (!s->thesis.empty()) out += "<p>Thesis reference: " + esc(s->thesis) + ".</p>";
-  if (!s->description.empty()) out += "<p>" + esc(s->description) + "</p>";
+  std::string out = "<h2>Experiment</h2><p><b>" + txt(s->title) + "</b> (preset <code>" + esc(s->id) + "</code>)</p>";
+  if (!s->thesis.empty()) out += "<p>Thesis reference: " + txt(s->thesis) + ".</p>";
+  if (!s->description.empty()) out += "<p>" + txt(s->description) + "</p>";
   if (!s->claims.empty()) {
     out += "<p>What the thesis reports for this experiment:</p><ul>";
-    for (const auto& c : s->claims) out += "<li>" + esc(c) + "</li>";
+    for (const auto& c : s->claims) out += "<li>" + txt(c) + "</li>";
     out += "</ul>";
   }
   return out;
@@ -85,7 +85,7 @@ std::string setupSection(const lab::Scenario* s, const RunView* v) {
     t += row("plant: " + (it == plantKeyNames().end() ? k : it->second), esc(val));
   }
   for (const auto& c : plant.value("changes", json::array()))
-    t += row("plant: parameter change", esc("at t = " + exact(c.value("t", 0.0)) + " s: " +
+    t += row("plant: parameter change", txt("at t = " + exact(c.value("t", 0.0)) + " s: " +
                                        c.value("description", valueText(c.value("scale", json::object())))));
   const json nominal = raw.value("nominal", json::object());
   std::string nom = "<code>" + esc(nominal.value("model", std::string())) + "</code>";
@@ -111,9 +111,9 @@ std::string setupSection(const lab::Scenario* s, const RunView* v) {
       if (w.contains("from") || w.contains("to"))
         text += ", " + exact(w.value("from", 0.0)) + " ≤ t < " + (w.contains("to") ? exact(w.value("to", 0.0)) : "end") + " s";
     }
-    t += row("Disturbance", esc(text));
+    t += row("Disturbance", txt(text));
   }
-  if (raw.contains("reference_text")) t += row("Reference", esc(raw.value("reference_text", std::string())));
+  if (raw.contains("reference_text")) t += row("Reference", txt(raw.value("reference_text", std::string())));
   if (raw.contains("initial")) t += row("Initial state", esc(valueText(raw["initial"])));
   const double Ts = v ? v->d->value("Ts", s->controlPeriod) : s->controlPeriod;
   const double duration = v ? v->d->value("duration", s->duration) : s->duration;
@@ -133,10 +133,10 @@ std::string setupSection(const lab::Scenario* s, const RunView* v) {
 
 std::string lawBlock(const ctrl::ControllerEntry* c) {
   if (!c) return "<p>This labd does not know the controller; its law cannot be shown.</p>";
-  std::string out = "<p><b>" + esc(c->info.name) + "</b> (<code>" + esc(c->info.id) + "</code>), equations " +
-                    esc(c->info.equations) + ".</p>";
+  std::string out = "<p><b>" + txt(c->info.name) + "</b> (<code>" + esc(c->info.id) + "</code>), equations " +
+                    txt(c->info.equations) + ".</p>";
   if (!c->info.lawText.empty()) out += "<pre class=\"law\">" + esc(c->info.lawText) + "</pre>";
-  else out += "<p>" + esc(c->info.law) + "</p>";
+  else out += "<p>" + txt(c->info.law) + "</p>";
   return out;
 }
 
@@ -165,7 +165,7 @@ std::string controllerSection(const RunView& v) {
     if (spec && !spec->equation.empty() && meaning.find(spec->equation) == std::string::npos) meaning += " " + spec->equation;
     out += "<tr><td><code>" + esc(name) + "</code></td><td>" + esc(paramHeading(v.controller, name)) + "</td><td class=\"num\">" +
            esc(values(value)) + "</td><td class=\"num\">" + (changed ? "<b>" + esc(values(last[name])) + "</b>" : "unchanged") +
-           "</td><td class=\"small\">" + esc(meaning) + "</td></tr>";
+           "</td><td class=\"small\">" + txt(meaning) + "</td></tr>";
   }
   return out + "</tbody></table>";
 }

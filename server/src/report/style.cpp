@@ -28,8 +28,8 @@ table.kv th { width: 11rem; }
 table.wide { width: 100%; }
 .muted { color: #555; }
 .small { font-size: 0.85em; }
-.verdict-ok { font-weight: 600; }
-.verdict-bad { font-weight: 700; text-decoration: underline; }
+.verdict-ok { font-weight: 600; white-space: nowrap; }
+.verdict-bad { font-weight: 700; text-decoration: underline; white-space: nowrap; }
 .best { font-weight: 700; }
 .status-bad { font-weight: 700; }
 pre.law { font-family: "DejaVu Sans Mono", "Liberation Mono", monospace; font-size: 0.86em; background: #f6f6f6;
@@ -55,6 +55,7 @@ footer { margin-top: 2rem; border-top: 1px solid #999; padding-top: 0.4rem; font
 std::string pageStart(const std::string& title, Paper paper) {
   std::string out = "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
                     "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+                    "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; style-src 'unsafe-inline'\">"
                     "<meta name=\"generator\" content=\"RobustLab\"><title>" +
                     esc(title) + "</title><style>" + kStyle;
   out += paper == Paper::letter ? "@page { size: Letter; margin: 15mm 14mm; }" : "@page { size: A4; margin: 15mm 14mm; }";

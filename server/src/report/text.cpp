@@ -1,6 +1,7 @@
 #include "text.hpp"
 
 #include <charconv>
+#include <regex>
 #include <cmath>
 #include <cstdio>
 
@@ -23,6 +24,29 @@ std::string esc(std::string_view s) {
   }
   return out;
 }
+
+std::string plain(std::string_view in) {
+  std::string s(in);
+  if (s.find("SPEC") == std::string::npos) return s;
+  static const std::regex rules[] = {
+      std::regex(R"(\s*\(SPEC [0-9]+(\.[0-9]+)?\))"),             // " (SPEC 2.1)"
+      std::regex(R"(\s*[,;]\s*SPEC [0-9]+(\.[0-9]+)?(?=\)))"),    // "…; SPEC 2.4)"
+      std::regex(R"(SPEC [0-9]+(\.[0-9]+)?[:,;]\s*)"),             // "(SPEC 2.6: P loop…"
+      std::regex(R"(\s+(as )?(corrected )?(per|by|in) SPEC [0-9]+(\.[0-9]+)?( row `[^`]*`)?)"),
+      std::regex(R"(\s*,\s*SPEC [0-9]+(\.[0-9]+)?)"),              // "(A.76), SPEC 3"
+      std::regex(R"(\s*SPEC [0-9]+(\.[0-9]+)?( row `[^`]*`)?)"),   // anything left
+  };
+  for (const auto& r : rules) s = std::regex_replace(s, r, "");
+  // What the removals may leave: "()", " )", "( ", leading ", ".
+  s = std::regex_replace(s, std::regex(R"(\(\s*\))"), "");
+  s = std::regex_replace(s, std::regex(R"(\s+\))"), ")");
+  s = std::regex_replace(s, std::regex(R"(\(\s+)"), "(");
+  s = std::regex_replace(s, std::regex(R"(^[,;]\s*)"), "");
+  s = std::regex_replace(s, std::regex(R"(  +)"), " ");
+  return s;
+}
+
+std::string txt(std::string_view s) { return esc(plain(s)); }
 
 namespace {
 std::string minus(std::string s) {

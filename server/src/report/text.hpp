@@ -11,6 +11,13 @@ namespace rl::server::report {
 
 std::string esc(std::string_view s);
 
+// Text from presets and controllers in plain words for readers: references to
+// the project's internal specification ("(SPEC 2.1)", "corrected per SPEC 3")
+// are left out. Not for what users wrote (notes), which is printed as written.
+std::string plain(std::string_view s);
+// esc(plain(s)).
+std::string txt(std::string_view s);
+
 // A measured value with `digits` significant digits: 0.0123, 1.25, 2.5×10⁻⁴;
 // "–" when not finite. Unicode minus.
 std::string num(double v, int digits = 4);

@@ -5,7 +5,7 @@ import { statusTone, statusWords } from '../lib/status';
 import type { JointMetrics } from '../lib/types';
 import { links } from '../api';
 import { h } from './dom';
-import { downloadPdf, notesDialog } from './notes';
+import { downloadPdf } from './pdf';
 
 export const RUN_COLORS = ['#4da3ff', '#ff8a3d', '#3ddc97', '#c77dff', '#ffd23d', '#ff5c8a', '#5ce1e6', '#b0b8c4'];
 export { jointCount } from '../lib/plotdefs';
@@ -59,7 +59,6 @@ export function exportLinks(id: number): HTMLElement {
       },
       'PDF report',
     ),
-    h('button', { type: 'button', class: 'btn btn-sm', 'data-action': 'notes', title: 'Notes printed in the report', onclick: () => void notesDialog(id) }, 'Notes'),
   );
 }
 

@@ -9,7 +9,7 @@ import type { TimePlotDef } from '../lib/plotdefs';
 import type { CompareResult } from '../lib/types';
 import { RUN_COLORS, jointCount, statusBadge } from './common';
 import { clear, h } from './dom';
-import { downloadPdf } from './notes';
+import { downloadPdf } from './pdf';
 import { PlotGroup } from './plots/group';
 
 export class CompareView {
