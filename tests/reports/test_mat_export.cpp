@@ -114,8 +114,11 @@ TEST(MatExport, MatioReadsBackEveryValue) {
     for (const auto& [k, v] : j["metrics"].items()) {
       const auto got = doublesOf(Mat_VarGetStructFieldByName(jm, k.c_str(), 0));
       ASSERT_EQ(got.size(), 1u) << k;
-      if (v.is_number()) EXPECT_EQ(got[0], v.get<double>()) << k;
-      else EXPECT_TRUE(std::isnan(got[0])) << k;
+      if (v.is_number()) {
+        EXPECT_EQ(got[0], v.get<double>()) << k;
+      } else {
+        EXPECT_TRUE(std::isnan(got[0])) << k;
+      }
     }
   }
   Var run(Mat_VarRead(f.m, "run"));

@@ -89,7 +89,9 @@ TEST(PresetReports, EveryShippedPresetRendersTheFullContent) {
         continue;  // not plotted, or a reference drawn with its group
       EXPECT_NE(h.find("data-figure=\"" + g + ":"), std::string::npos) << "no figure of group " << g;
     }
-    if (groups.count("q_d")) EXPECT_NE(h.find("data-figure=\"q:0\""), std::string::npos);
+    if (groups.count("q_d")) {
+      EXPECT_NE(h.find("data-figure=\"q:0\""), std::string::npos);
+    }
     // Plain words: no internal notes, no raw floating-point exponents, no NaN.
     EXPECT_EQ(h.find("SPEC"), std::string::npos);
     EXPECT_FALSE(std::regex_search(h, std::regex(">[-−]?[0-9.]+e[-+][0-9]+<"))) << "an exponent-notation number";
