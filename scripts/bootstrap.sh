@@ -4,10 +4,11 @@
 #   scripts/bootstrap.sh [--with-browser]   (--with-browser adds the test-only tools: Debian's chromium for
 #                                            the e2e tests and PDF reports, poppler-utils and Octave for the
 #                                            report tests, slurm-wlm and munge for the Slurm test)
+#   scripts/bootstrap.sh --deps-only        (only the packages: docker/Dockerfile's build stage)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(build-essential cmake pkg-config
+packages=(build-essential cmake pkg-config python3
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
   libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libmatio-dev libnlopt-cxx-dev nodejs)
@@ -32,6 +33,7 @@ if ! command -v npm >/dev/null; then
   if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq npm >/dev/null
 fi
+if [[ "${1:-}" == "--deps-only" ]]; then exit 0; fi
 
 # The dashboard (web/): npm packages from the lock file, then the static build.
 if [[ -f web/package.json ]]; then

@@ -16,15 +16,19 @@ using nlohmann::json;
 
 Response postRun(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
-  checkKeys(body, {"scenario", "controller", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
+  checkKeys(body, {"scenario", "controller", "variant", "params", "duration", "seed", "mode", "speed", "ideal", "backend"});
   lab::RunOptions opt;
   if (body.contains("duration")) {
     if (!body["duration"].is_number())
       throw ApiError(400, "wrong_type", std::string("'duration' must be a number (s), got ") + body["duration"].type_name());
-    const double d = body["duration"].get<double>();
-    if (!(d > 0) || d > 3600)
-      throw ApiError(400, "out_of_range", "duration " + lab::formatNumber(d) + " s is out of range; allowed: (0, 3600] s");
-    opt.duration = d;
+    // The range (at least one control period, whole periods, ≤ 3600 s, the step counts) is the
+    // preset's, checked by lab::buildExperiment like labctl's --duration.
+    opt.duration = body["duration"].get<double>();
+  }
+  if (body.contains("variant")) {
+    if (!body["variant"].is_string())
+      throw ApiError(400, "wrong_type", "'variant' must be a string (a preset entry's variant key)");
+    opt.variant = body["variant"].get<std::string>();
   }
   if (body.contains("seed")) {
     if (!body["seed"].is_number_unsigned())

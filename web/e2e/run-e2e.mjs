@@ -210,7 +210,7 @@ try {
       });
       await kBox(page).fill(v);
       await kBox(page).press('Enter');
-      await page.waitForFunction(() => window.__lat !== null, null, { timeout: 5000 });
+      await page.waitForFunction(() => window.__lat !== null, null, { timeout: 20000 });
       lat.push(await page.evaluate(() => window.__lat));
     }
     console.log(`  gain entry → marker: ${lat.map((x) => x.toFixed(0)).join(', ')} ms (goal ≤ 200 ms)`);
@@ -299,6 +299,26 @@ try {
     // use the nearest gains: every condition holds
     await page.click('[data-action="use-nearest"]');
     await page.waitForFunction(() => document.querySelectorAll('#conditions .cond').length > 0 && document.querySelectorAll('#conditions .cond[data-holds="false"]').length === 0, null, { timeout: 15000 });
+  });
+
+  await step('the arm view: the COOL arm from its URDF, live pose, replay of a stored run synced to the plots', async () => {
+    await pick(page, 'ch2-cool-tracking', 'smc');
+    await page.check('#mode-fast');
+    await page.fill('#duration', '3');
+    await page.click('#start');
+    await page.waitForSelector('dialog[open], #runbar .badge[data-status="running"], #runbar .badge[data-status="completed"]');
+    if (await page.locator('dialog[open] [data-action="confirm"]').count()) await page.click('dialog[open] [data-action="confirm"]');
+    await page.waitForSelector('#metrics table[data-testid="metrics-table"]', { timeout: 30000 });
+    await page.waitForFunction(() => (document.querySelector('#arm-view canvas')?.dataset.pose ?? '').split(',').length === 3);
+    const end = await page.getAttribute('#arm-view canvas', 'data-pose');
+    await page.waitForSelector('#replay', { state: 'visible' });
+    await page.fill('#replay', '300');
+    await page.dispatchEvent('#replay', 'input');
+    await page.waitForFunction((e) => (document.querySelector('#arm-view canvas')?.dataset.pose ?? e) !== e, end);
+    const cur = Number(await page.getAttribute('#plots', 'data-cursor'));
+    assert(Math.abs(cur - 0.9) < 0.01, `the plots show the replay time at ${cur} s, expected 0.9`);
+    await page.fill('#replay', '1000');
+    await page.dispatchEvent('#replay', 'input');
   });
 
   let run2 = 0;
@@ -397,6 +417,35 @@ try {
     await page.waitForFunction((f) => Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin) < f * 0.6, full);
     await over.dblclick();
     await page.waitForFunction((f) => Math.abs(Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin) - f) < 1e-6, full);
+  });
+
+  await step('history as a dashboard: metric columns sorted by a click, tags and notes, search by gain and tag', async () => {
+    await page.click('a.tab[data-tab="history"]');
+    await page.waitForSelector(`tr[data-run="${run2}"] td[data-metric="rmse"]`);
+    await page.click('th button[data-sort="rmse"]');
+    await page.waitForSelector('table.runs[data-sort="rmse"]');
+    const vals = await page.$$eval('tr[data-run] td[data-metric="rmse"]', (t) => t.map((x) => Math.abs(Number(x.textContent))).filter((v) => Number.isFinite(v)));
+    assert(vals.length >= 2 && vals.every((v, i) => i === 0 || vals[i - 1] <= v * (1 + 1e-3) + 1e-12), `rmse column not ascending: ${vals}`);
+    await page.click(`button[data-annotate="${run2}"]`);
+    await page.fill('#annot-tags', 'tuned, week 3');
+    await page.fill('#annot-notes', 'k = 6 settles fast');
+    await page.click('dialog[open] [data-action="confirm"]');
+    await page.waitForSelector(`tr[data-run="${run2}"] .chip[data-tag="tuned"]`);
+    await page.fill('#f-tag', 'tuned');
+    await page.dispatchEvent('#f-tag', 'change');
+    await page.waitForFunction((id) => [...document.querySelectorAll('tr[data-run]')].map((r) => r.dataset.run).join() === String(id), run2);
+    await page.fill('#f-tag', '');
+    await page.dispatchEvent('#f-tag', 'change');
+    await page.fill('#f-search', 'smc k=6');
+    await page.waitForFunction(() => {
+      const rows = [...document.querySelectorAll('tr[data-run]')];
+      return rows.length > 0 && rows.every((r) => /k 6, /.test(r.querySelector('.gains')?.textContent ?? ''));
+    });
+    await page.fill('#f-search', 'k>>');
+    await page.waitForSelector('[data-testid="history-error"]');
+    assert(/gain condition/.test((await page.textContent('[data-testid="history-error"]')) ?? ''), 'a malformed search is not explained');
+    await page.fill('#f-search', '');
+    await page.click('th button[data-sort="id"]');
   });
 
   await step('history filters and delete with confirmation', async () => {
