@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config python3
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
-  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libzstd-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libmatio-dev libnlopt-cxx-dev nodejs)
 # Test-only: the browser (and its fonts) for the e2e tests and PDF reports; poppler-utils (PDF pages
 # to text and PNG) and Octave (loading the MATLAB export) for the report tests; Slurm and MUNGE

@@ -29,7 +29,11 @@ add_library(robustlab_server
   src/handlers_history.cpp
   src/handlers_hardware.cpp
   src/handlers_static.cpp
+  src/request_policy.cpp
   src/api.cpp
+  src/worker_pool.cpp
+  src/http_session.cpp
+  src/ws_session.cpp
   src/http_server.cpp
   # Reports (HTML, PDF, MATLAB): one template used by the API and labctl.
   src/report/text.cpp

@@ -182,7 +182,7 @@ TEST(LabdApi, RunRoundTrip) {
 
   // List, filter, paging, compare.
   const long long id2 = startRun(p, {{"mode", "fast"}, {"params", {{"k", 20}}}});
-  waitEnded(p, id2);
+  waitStored(p, id2);  // the list filters the stored rows
   auto list = get(p, "/api/runs?scenario=ch2-regulation&status=completed&limit=1").j();
   EXPECT_EQ(list["total"], 2);
   ASSERT_EQ(list["runs"].size(), 1u);
@@ -225,9 +225,16 @@ TEST(LabdStream, OrderedWithoutGapsAndEqualToStoredSeries) {
   Labd d(tempDb("stream"));
   const auto p = d.port();
   const long long id = startRun(p, {{"duration", 1.0}});
+  // Both clients read as the frames come (a client that stops reading is decimated by design:
+  // LabdStream.TwentyClients… and ASlowReader…).
   WsClient ws(p, "/ws/runs/" + std::to_string(id));
+  std::vector<json> first, second;
+  std::thread readFirst([&] { first = ws.all(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
   WsClient late(p, "/ws/runs/" + std::to_string(id));  // joins mid-run
+  std::thread readLate([&] { second = late.all(); });
+  readFirst.join();
+  readLate.join();
 
   auto check = [&](const std::vector<json>& frames) {
     ASSERT_GE(frames.size(), 4u);
@@ -262,8 +269,8 @@ TEST(LabdStream, OrderedWithoutGapsAndEqualToStoredSeries) {
     ASSERT_EQ(stored["total"], next);
     for (std::size_t c = 0; c < cols.size(); ++c) EXPECT_EQ(json(cols[c]), stored["data"][c]) << "channel " << c;
   };
-  check(ws.all());
-  check(late.all());
+  check(first);
+  check(second);
   // A client joining after the end gets the stored run.
   waitStored(p, id);
   WsClient after(p, "/ws/runs/" + std::to_string(id));
@@ -457,8 +464,8 @@ TEST(LabdStorage, KillNineDuringARun) {
   EXPECT_EQ(a["status"], "completed");
   EXPECT_EQ(fullSeries(d.port(), done)["total"], 10001);
   const json b = get(d.port(), "/api/runs/" + std::to_string(running)).j();
-  EXPECT_EQ(b["status"], "aborted");
-  EXPECT_EQ(get(d.port(), "/api/runs?status=aborted").j()["total"], 1);
+  EXPECT_EQ(b["status"], "interrupted");  // with its flushed samples: test_labd_hardening.cpp
+  EXPECT_EQ(get(d.port(), "/api/runs?status=interrupted").j()["total"], 1);
 }
 
 // A deterministic corpus of malformed requests: every answer is a 4xx or a closed connection.
