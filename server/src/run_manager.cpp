@@ -73,6 +73,13 @@ json summaryJson(const db::RunRecord& r) {
           {"samples", r.rows}};
 }
 
+json storedMetrics(const json& doc) {
+  // One entry per joint, then (task-space runs) per axis; each names its space and units.
+  json m = doc.at("joints");
+  for (const auto& axis : doc.value("axes", json::array())) m.push_back(axis);
+  return m;
+}
+
 json detailJson(const db::RunRecord& r) {
   json j = summaryJson(r);
   j["params"] = r.params;
@@ -315,9 +322,7 @@ void RunManager::finalize(LiveRun& r) {
   f.cause = run.end().cause;
   f.rows = static_cast<long long>(run.recorder().published());
   f.events = doc.at("events");
-  // One entry per joint, then (task-space runs) per axis; each names its space and units.
-  f.metrics = doc.at("joints");
-  for (const auto& axis : doc.value("axes", json::array())) f.metrics.push_back(axis);
+  f.metrics = storedMetrics(doc);
   r.final_ = std::move(f);
   r.ended_.store(true, std::memory_order_release);
 }

@@ -73,7 +73,7 @@ inline StoredRun runPreset(const rl::lab::Scenario& s, long long id, double dura
   r.cause = out.run->end().cause;
   r.rows = static_cast<long long>(out.run->recorder().published());
   r.events = doc.at("events");
-  r.metrics = doc.at("joints");
+  r.metrics = rl::server::storedMetrics(doc);
   out.detail = rl::server::detailJson(r);
   return out;
 }

@@ -180,7 +180,10 @@ TEST(PresetReports, PrintedByChromiumThePagesCarryTheTitlesAndAreNotBlank) {
   const fs::path pdf = dir.path / "presets.pdf";
   {
     std::ofstream f(pdf, std::ios::binary);
-    f << rl::server::htmlToPdf(combined(reports));
+    // Every preset in one document: a minute on a quiet machine; the timeout leaves room for a loaded one.
+    rl::server::PdfOptions opt;
+    opt.timeout = std::chrono::minutes(8);
+    f << rl::server::htmlToPdf(combined(reports), opt);
   }
   EXPECT_NE(pdfInfo(pdf).find("(A4)"), std::string::npos) << pdfInfo(pdf);
   const int pages = pdfPages(pdf);

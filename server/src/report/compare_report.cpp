@@ -85,23 +85,25 @@ std::string gainsTable(const std::vector<RunView>& vs) {
 }
 
 std::string metricsTables(const std::vector<RunView>& vs) {
+  // Per run, its joints' and (task-space runs) its axes' entries; a table per joint and per axis.
+  std::vector<MetricEntries> entries;
+  std::vector<std::pair<bool, std::string>> rowsOf;  // (axis?, name), in first-seen order, axes first
+  for (const auto& v : vs) entries.push_back(metricEntries(*v.d));
+  for (const bool axis : {true, false})
+    for (const auto& e : entries)
+      for (const auto& j : axis ? e.axes : e.joints) {
+        const std::pair<bool, std::string> key{axis, j.value("name", std::string())};
+        if (std::find(rowsOf.begin(), rowsOf.end(), key) == rowsOf.end()) rowsOf.push_back(key);
+      }
+  if (rowsOf.empty()) return "<p>No metrics: none of the runs has ended.</p>";
   std::vector<const json*> tables;
-  std::vector<std::string> joints;
-  for (const auto& v : vs) {
-    const json* m = v.d->contains("metrics") && (*v.d)["metrics"].is_array() ? &(*v.d)["metrics"] : nullptr;
-    tables.push_back(m);
-    if (m)
-      for (const auto& j : *m)
-        if (std::find(joints.begin(), joints.end(), j.value("name", std::string())) == joints.end())
-          joints.push_back(j.value("name", std::string()));
-  }
-  if (joints.empty()) return "<p>No metrics: none of the runs has ended.</p>";
+  for (const auto& e : entries) tables.push_back(&e.joints), tables.push_back(&e.axes);
   const auto keys = metricKeys(tables);
   std::string out = "<p class=\"small\">★ the best value of the row (the smallest magnitude); ×r the magnitude relative to " +
                     esc(runHead(vs.front())) + ".</p>";
-  for (std::size_t ji = 0; ji < joints.size(); ++ji) {
-    const auto& jn = joints[ji];
-    out += "<h3>Joint " + esc(jn) + "</h3><table class=\"wide\"><thead><tr><th>metric</th>";
+  for (const auto& [axis, jn] : rowsOf) {
+    out += "<h3 data-metrics=\"" + std::string(axis ? "axis" : "joint") + ":" + esc(jn) + "\">" + (axis ? "Axis " : "Joint ") +
+           esc(jn) + (axis ? " (task space)" : "") + "</h3><table class=\"wide\"><thead><tr><th>metric</th>";
     for (const auto& v : vs) out += "<th class=\"num\">" + esc(runHead(v)) + "</th>";
     out += "</tr></thead><tbody>";
     for (const auto& k : keys) {
@@ -109,18 +111,18 @@ std::string metricsTables(const std::vector<RunView>& vs) {
       std::string unit;
       for (std::size_t r = 0; r < vs.size(); ++r) {
         std::optional<double> x;
-        if (tables[r])
-          for (std::size_t i = 0; i < tables[r]->size(); ++i) {
-            const auto& entry = (*tables[r])[i];
-            if (entry.value("name", std::string()) != jn) continue;
-            const json m = entry.value("metrics", json::object());
-            if (m.contains(k) && m[k].is_number()) x = m[k].get<double>();
-            if (unit.empty())
-              if (const auto* def = lab::findMetricDef(k)) {
-                const auto [pos, effort] = vs[r].metricUnits(entry, i);
-                unit = lab::metricUnit(*def, pos, effort);
-              }
-          }
+        const json& list = axis ? entries[r].axes : entries[r].joints;
+        for (std::size_t i = 0; i < list.size(); ++i) {
+          const auto& entry = list[i];
+          if (entry.value("name", std::string()) != jn) continue;
+          const json m = entry.value("metrics", json::object());
+          if (m.contains(k) && m[k].is_number()) x = m[k].get<double>();
+          if (unit.empty())
+            if (const auto* def = lab::findMetricDef(k)) {
+              const auto [pos, effort] = vs[r].metricUnits(entry, i);
+              unit = lab::metricUnit(*def, pos, effort);
+            }
+        }
         vals.push_back(x);
       }
       const auto* def = lab::findMetricDef(k);

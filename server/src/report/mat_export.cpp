@@ -202,21 +202,26 @@ void writeRunMat(const fs::path& file, const ReportRun& run, const lab::Scenario
   }
   write(mat.get(), structArray("events", {"t", "kind", "name", "old", "new", "what", "by"}, std::move(evRows)), "events");
 
-  StructBuilder metrics;
-  const json m = d.value("metrics", json());
-  if (m.is_array())
-    for (const auto& j : m) {
-      StructBuilder joint, undefined;
+  // metrics.<joint>.<metric> and, for task-space runs, axes.<axis>.<metric>
+  // (undefined values NaN, their reasons in .undefined).
+  const auto entries = report::metricEntries(d);
+  auto metricsStruct = [](const json& list, const char* structName) {
+    StructBuilder all;
+    for (const auto& j : list) {
+      StructBuilder entry, undefined;
       const json values = j.value("metrics", json::object());
       for (const auto& [k, v] : values.items()) {
-        joint.add(k, scalar(k.c_str(), v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN()));
+        entry.add(k, scalar(k.c_str(), v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN()));
         if (!v.is_number()) undefined.add(k, text(k.c_str(), j.value("reasons", json::object()).value(k, std::string())));
       }
-      joint.add("undefined", undefined.build("undefined"));
+      entry.add("undefined", undefined.build("undefined"));
       const std::string jn = j.value("name", std::string("joint"));
-      metrics.add(jn, joint.build(matlabName(jn).c_str()));
+      all.add(jn, entry.build(matlabName(jn).c_str()));
     }
-  write(mat.get(), metrics.build("metrics"), "metrics");
+    return all.build(structName);
+  };
+  write(mat.get(), metricsStruct(entries.joints, "metrics"), "metrics");
+  if (!entries.axes.empty()) write(mat.get(), metricsStruct(entries.axes, "axes"), "axes");
 
   std::vector<std::vector<Var>> cRows;
   for (const auto& c : d.value("conditions", json::array())) {

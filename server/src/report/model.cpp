@@ -15,6 +15,20 @@ bool isGainChange(const json& e) {
          e.contains("new");
 }
 
+MetricEntries metricEntries(const json& d) {
+  MetricEntries out;
+  for (const char* key : {"metrics", "axes"}) {
+    const json m = d.value(key, json());
+    if (!m.is_array()) continue;
+    for (const auto& e : m) {
+      if (!e.is_object()) continue;
+      const bool task = e.value("space", std::string(key == std::string("axes") ? "task" : "joint")) == "task";
+      (task ? out.axes : out.joints).push_back(e);
+    }
+  }
+  return out;
+}
+
 namespace {
 
 std::string whoOf(const json& e) {
@@ -141,6 +155,8 @@ RunView makeView(const ReportRun& run, const lab::Scenario* scenario) {
   v.controller = ctrl::findController(run.detail.value("controller", std::string()));
   for (const auto& j : run.detail.value("joints", json::array()))
     v.joints.push_back(j.is_string() ? j.get<std::string>() : labelOf(j));
+  for (const auto& a : metricEntries(run.detail).axes) v.axes.push_back(a.value("name", std::string()));
+  if (v.axes.empty() && scenario && scenario->referenceSpace == ctrl::ReferenceSpace::task) v.axes = scenario->axisNames;
   v.rows = run.series ? (run.rows ? std::min(run.rows, run.series->published()) : run.series->published()) : 0;
   if (v.rows) {
     v.t0 = run.series->at(0, 0);

@@ -35,6 +35,7 @@ struct RunView {
   const lab::Scenario* scenario = nullptr;
   const ctrl::ControllerEntry* controller = nullptr;  // null for a controller this labd does not know
   std::vector<std::string> joints;                    // joint names
+  std::vector<std::string> axes;                      // task-space runs: the tool's axes ("x", "y")
   std::size_t rows = 0;
   double t0 = 0, t1 = 0;                              // time span of the samples
   std::vector<RunEvent> events;                       // in time order, tagged
@@ -46,6 +47,15 @@ struct RunView {
   std::string controllerName() const;
   std::string title() const;  // "Run 17: Integral backstepping sliding mode control"
 };
+
+// The metric entries of a record, per joint and per task-space axis: the
+// stored "metrics" holds both (each entry names its "space"); an "axes" array
+// beside it (labctl run --json's form) is read too.
+struct MetricEntries {
+  nlohmann::json joints = nlohmann::json::array();
+  nlohmann::json axes = nlohmann::json::array();
+};
+MetricEntries metricEntries(const nlohmann::json& detail);
 
 // An entry of the record's "events" that is a gain change {t, name, old, new}.
 bool isGainChange(const nlohmann::json& event);

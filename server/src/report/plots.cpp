@@ -53,14 +53,26 @@ std::string baseDescription(const lab::Channel& c) {
   return d;
 }
 
-std::string jointSuffix(const std::vector<std::string>& joints, int j) {
+std::string jointSuffix(const std::vector<std::string>& joints, int j, const char* plain = "q") {
   if (j < 0 || static_cast<std::size_t>(j) >= joints.size()) return {};
   const auto& n = joints[static_cast<std::size_t>(j)];
-  std::string plainName = "q";  // (appending: GCC 12's -Wrestrict misfires on "q" + std::string)
+  std::string plainName = plain;  // (appending: GCC 12's -Wrestrict misfires on "q" + std::string)
   plainName += std::to_string(j + 1);
   if (n == plainName) return {};
   return " (" + n + ")";
 }
+
+// The task-space groups: their index is an axis of the tool position, not a joint.
+bool taskGroup(const std::string& g) { return g == "x" || g == "x_d" || g == "e_x" || g == "force"; }
+
+// " (q1)" for joints, " (x)" for axes, as the run names them.
+struct Names {
+  const std::vector<std::string>& joints;
+  const std::vector<std::string>& axes;
+  std::string of(const lab::Channel& c) const {
+    return taskGroup(c.group) ? jointSuffix(axes, c.joint, "x") : jointSuffix(joints, c.joint);
+  }
+};
 
 std::string joinNames(const std::vector<FigureLine>& lines) {
   std::string out;
@@ -69,7 +81,7 @@ std::string joinNames(const std::vector<FigureLine>& lines) {
 }
 
 // The figures of a recorder's layout. perJoint: one figure per joint for every group (comparisons).
-std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<std::string>& joints, bool perJoint) {
+std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const Names& names, bool perJoint) {
   const auto& ch = rec.channels();
   std::vector<std::string> groups;
   for (const auto& c : ch)
@@ -98,7 +110,7 @@ std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<
           kinds.emplace_back(key, p);
           it = kinds.end() - 1;
         }
-        it->second.lines.push_back({c->name, c->name + jointSuffix(joints, c->joint)});
+        it->second.lines.push_back({c->name, c->name + names.of(*c)});
       }
       for (auto& [k, p] : kinds) {
         p.quantity = joinNames(p.lines);
@@ -112,7 +124,8 @@ std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<
         FigurePlan p;
         p.key = g + ":" + std::to_string(c->joint);
         p.unit = c->unit;
-        const std::string jn = c->joint >= 0 ? "Joint " + std::to_string(c->joint + 1) + jointSuffix(joints, c->joint) : c->name;
+        const std::string jn = c->joint < 0 ? c->name
+                               : (taskGroup(g) ? "Axis " : "Joint ") + std::to_string(c->joint + 1) + names.of(*c);
         p.lines.push_back({c->name, c->name + (withRef ? " measured" : "")});
         if (withRef) {
           std::string ref;
@@ -122,7 +135,7 @@ std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<
               ref = r.name;
             }
           const std::string noun = g == "q" ? "position" : g == "x" ? "tool position" : groupCaption(g);
-          p.caption = (g == "x" ? "Axis " + std::to_string(c->joint + 1) : jn) + ": " + noun + " " + c->name +
+          p.caption = jn + ": " + noun + " " + c->name +
                       " and its reference " + ref;
         } else {
           p.caption = groupCaption(g) + ", " + (c->joint >= 0 ? jn : c->name);
@@ -142,7 +155,7 @@ std::vector<FigurePlan> planFigures(const lab::Recorder& rec, const std::vector<
       p.unit = u;
       p.caption = groupCaption(g);
       for (const auto* c : members)
-        if (c->unit == u) p.lines.push_back({c->name, c->name + jointSuffix(joints, c->joint)});
+        if (c->unit == u) p.lines.push_back({c->name, c->name + names.of(*c)});
       p.quantity = joinNames(p.lines);
       out.push_back(std::move(p));
     }
@@ -184,7 +197,7 @@ std::string plotsSection(const RunView& v) {
   const auto& rec = *v.run->series;
   const auto markers = markersOf(v.events, false);
   int n = 0;
-  for (const auto& p : planFigures(rec, v.joints, false)) {
+  for (const auto& p : planFigures(rec, Names{v.joints, v.axes}, false)) {
     PlotSpec spec;
     spec.id = std::string("r") + std::to_string(v.id) + "-" + std::to_string(n);
     spec.quantity = p.quantity;
@@ -213,7 +226,7 @@ std::string comparePlotsSection(const std::vector<RunView>& runs) {
   for (const auto& r : runs) t0 = std::min(t0, r.t0), t1 = std::max(t1, r.t1);
   const auto markers = markersOf(first.events, true);
   int n = 0;
-  for (const auto& p : planFigures(*first.run->series, first.joints, true)) {
+  for (const auto& p : planFigures(*first.run->series, Names{first.joints, first.axes}, true)) {
     PlotSpec spec;
     spec.id = "c-" + std::to_string(n);
     spec.quantity = p.quantity;

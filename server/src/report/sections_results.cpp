@@ -123,12 +123,16 @@ std::string metricsTable(const RunView& v, const json& entries, const std::strin
 std::string metricsSection(const RunView& v) {
   const json& d = *v.d;
   std::string out = "<h2>Metrics</h2>";
-  const json metrics = d.value("metrics", json());
-  if (!metrics.is_array() || metrics.empty()) return out + "<p>No metrics: the run has not ended.</p>";
-  out += metricsTable(v, metrics, "joint");
-  if (d.contains("axes") && d["axes"].is_array() && !d["axes"].empty()) {
-    out += "<h3>Task space, per axis</h3>" + metricsTable(v, d["axes"], "axis");
+  const auto m = metricEntries(d);
+  if (m.joints.empty() && m.axes.empty()) return out + "<p>No metrics: the run has not ended.</p>";
+  if (!m.axes.empty()) {
+    // A task-space run: its errors are the tool's, per axis; the joints carry the control effort.
+    out += "<h3 data-metrics=\"axes\">Task space, per axis</h3><p class=\"small\">Errors of the tool position x "
+           "against x_d in m; the effort of an axis is its contact force in N.</p>" +
+           metricsTable(v, m.axes, "axis");
+    if (!m.joints.empty()) out += "<h3 data-metrics=\"joints\">Joints</h3>";
   }
+  if (!m.joints.empty()) out += metricsTable(v, m.joints, "joint");
   return out;
 }
 

@@ -1,6 +1,6 @@
 // A run as a MATLAB file (MAT 5, compressed; read by MATLAB's and Octave's
 // `load`), written with matio:
-//   t, q1, qd1, e1, tau1, s1, …   every channel as a named double column vector
+//   t, q1, qd1, e1, tau1, s1, …   every channel (task-space runs: x1, xd1, ex1, f1, …) as a named double column vector
 //   run         struct: id, scenario, controller, status, backend, mode, seed,
 //               duration, Ts, created_at, ended_at, t_end, cause, notes,
 //               labd_version, git_revision
@@ -9,6 +9,8 @@
 //   events      1×N struct array: t, kind, name, old, new, what, by
 //   metrics     struct per joint: metric → double (NaN when undefined), and
 //               undefined.<metric> → the reason
+//   axes        (task-space runs) the same per axis of the tool position x:
+//               errors in m, the contact force as the axis's effort in N
 //   conditions  1×N struct array: id, equation, statement, holds, margin, detail
 //   channels    struct per channel: unit, group, joint (1-based, 0 for none), description
 //   scenario    struct: id, title, thesis, description

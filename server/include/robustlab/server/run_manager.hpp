@@ -338,5 +338,8 @@ class RunManager {
 // Summary JSON of a run (docs/api.md RunSummary) and its detailed form.
 nlohmann::json summaryJson(const db::RunRecord& r);
 nlohmann::json detailJson(const db::RunRecord& r);
+// The metrics a run's record stores, from lab::runJson: one entry per joint,
+// then (task-space runs) one per axis; each entry names its "space".
+nlohmann::json storedMetrics(const nlohmann::json& runDoc);
 
 }  // namespace rl::server
