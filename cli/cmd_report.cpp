@@ -1,4 +1,4 @@
-// labctl report RUN_ID... --db FILE [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter]:
+// labctl report RUN_ID... [--db FILE] [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter] [--pdf-timeout S]:
 // the report of a stored run (one id) or the comparison of 2–8 runs, from
 // the same template as labd's report pages.
 // labctl metrics [--markdown|--json]: what each metric means (lab/metric_defs.hpp).
@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 
 struct ReportArgs {
   std::vector<long long> ids;
-  std::string db, html, pdf, mat, paper = "a4";
+  std::string db = "data/robustlab.db", html, pdf, mat, paper = "a4";
+  int pdfTimeout = 90;
 };
 
 void writeFile(const std::string& path, const std::string& bytes, const char* option) {
@@ -54,11 +55,15 @@ void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands) {
   auto a = std::make_shared<ReportArgs>();
   auto* cmd = app.add_subcommand("report", "write the report of a stored run (or the comparison of 2–8 runs): HTML, PDF, MATLAB");
   cmd->add_option("run", a->ids, "run id; 2 to 8 ids make a comparison report")->required();
-  cmd->add_option("--db", a->db, "labd's database file (labd --db)")->required();
+  cmd->add_option("--db", a->db, "labd's database file (labd --db; default data/robustlab.db, labd's default)")
+      ->capture_default_str();
   cmd->add_option("--html", a->html, "write the HTML report to FILE");
   cmd->add_option("--pdf", a->pdf, "write the PDF report to FILE (needs Chromium)");
   cmd->add_option("--mat", a->mat, "write the run as a MATLAB file (one run only)");
   cmd->add_option("--paper", a->paper, "paper size of the PDF: a4 or letter")->capture_default_str();
+  cmd->add_option("--pdf-timeout", a->pdfTimeout, "seconds Chromium may take to print the PDF")
+      ->check(CLI::Range(5, 3600))
+      ->capture_default_str();
   cmd->footer("Without --html, --pdf or --mat the HTML report goes to standard output.");
   commands.add(cmd, [&ctx, a] {
     if (a->ids.size() > 8) throw BadInput("at most 8 runs make a comparison report; got " + std::to_string(a->ids.size()));
@@ -67,7 +72,8 @@ void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands) {
     const auto paper = server::parsePaper(a->paper);
     if (!paper) throw BadInput("--paper '" + a->paper + "': allowed: a4, letter");
     if (!a->mat.empty() && a->ids.size() != 1) throw BadInput("--mat exports one run; got " + std::to_string(a->ids.size()));
-    if (!fs::exists(a->db)) throw BadInput("--db '" + a->db + "': no such file");
+    if (!fs::exists(a->db))
+      throw BadInput("--db '" + a->db + "': no such file (give the database labd was started with: labd --db FILE)");
     db::Database database(a->db);
 
     std::vector<std::unique_ptr<lab::Recorder>> series;
@@ -92,7 +98,9 @@ void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands) {
     if (!a->mat.empty()) server::writeRunMat(a->mat, runs.front(), lookup(runs.front().detail.value("scenario", "")));
     if (!a->pdf.empty()) {
       try {
-        writeFile(a->pdf, server::htmlToPdf(html), "--pdf");
+        server::PdfOptions po;
+        po.timeout = std::chrono::seconds(a->pdfTimeout);
+        writeFile(a->pdf, server::htmlToPdf(html, po), "--pdf");
       } catch (const server::PdfError& e) {
         std::cerr << "labctl: no PDF: " << e.what() << "\n";
         return e.kind() == server::PdfError::Kind::unavailable ? kExitBadInput : kExitFailure;

@@ -17,6 +17,7 @@
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
+#include "robustlab/server/pdf.hpp"
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
@@ -64,8 +65,13 @@ int main(int argc, char** argv) {
   app.add_option("--min-free-disk", minFreeDiskMiB, "MiB of free disk below which new runs are refused")
       ->capture_default_str();
   bool printRoutes = false;
+  int pdfTimeoutSeconds = 90;
+  app.add_option("--pdf-timeout", pdfTimeoutSeconds, "seconds Chromium may take to print a PDF report")
+      ->check(CLI::Range(5, 3600))
+      ->capture_default_str();
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
+  server::setDefaultPdfTimeout(std::chrono::seconds(pdfTimeoutSeconds));
   if (printRoutes) {
     std::cout << server::routesMarkdown();
     return 0;

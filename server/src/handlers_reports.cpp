@@ -48,7 +48,10 @@ Response attachment(Response r, const std::string& filename) {
 
 Response pdfResponse(const std::string& html, const std::string& filename) {
   try {
-    return attachment(withBody("application/pdf", htmlToPdf(html)), filename);
+    // A request waits a moment for one of the two printers, never its whole timeout on a worker.
+    PdfOptions opt;
+    opt.turnWait = std::chrono::seconds(3);
+    return attachment(withBody("application/pdf", htmlToPdf(html, opt)), filename);
   } catch (const PdfError& e) {
     switch (e.kind()) {
       case PdfError::Kind::unavailable: throw ApiError(503, "pdf_unavailable", e.what());

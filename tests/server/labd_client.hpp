@@ -115,10 +115,11 @@ struct Reply {
   json j() const { return json::parse(body, nullptr, false); }
 };
 
-inline Reply request(unsigned short port, http::verb method, const std::string& target, const std::string& body = "") {
+inline Reply request(unsigned short port, http::verb method, const std::string& target, const std::string& body = "",
+                     int seconds = 20) {
   net::io_context ioc;
   beast::tcp_stream stream(ioc);
-  stream.expires_after(std::chrono::seconds(20));
+  stream.expires_after(std::chrono::seconds(seconds));
   stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
   http::request<http::string_body> req{method, target, 11};
   req.set(http::field::host, "127.0.0.1:" + std::to_string(port));
@@ -139,6 +140,10 @@ inline Reply request(unsigned short port, http::verb method, const std::string& 
 }
 
 inline Reply get(unsigned short port, const std::string& target) { return request(port, http::verb::get, target); }
+// A GET that may take long (a PDF printed by Chromium on a loaded machine).
+inline Reply getWithin(unsigned short port, const std::string& target, int seconds) {
+  return request(port, http::verb::get, target, "", seconds);
+}
 inline Reply post(unsigned short port, const std::string& target, const json& body) {
   return request(port, http::verb::post, target, body.dump());
 }

@@ -11,6 +11,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 using namespace labd_test;
@@ -105,14 +106,82 @@ TEST(LabdReports, HtmlReportWithNotesAndEveryPart) {
   EXPECT_TRUE(health["revision"].is_string());
 }
 
-TEST(LabdReports, PdfOfARunAndOfAComparisonOrAClearReason) {
+// Chromium's start and print take seconds on a quiet machine, a minute or more on a loaded one:
+// labd and the client wait up to five minutes, and the test asserts what is printed, not how fast.
+constexpr int kPdfSeconds = 300;
+
+// What a student hands in: an IBSMC run on labd, a gain changed while it runs, notes written
+// before the export; the report carries every part the lab report needs.
+TEST(LabdReports, StudentReportOfAnIbsmcRunHasEveryPart) {
   Fixture f;
   Labd d(f.db);
+  const auto p = d.port();
+  const auto start = post(p, "/api/runs", json{{"scenario", "ch2-regulation"}, {"controller", "ibsmc"}, {"mode", "realtime"},
+                                               {"duration", 3.0}, {"params", {{"k", {8, 8}}}}});
+  ASSERT_EQ(start.status, 201) << start.body;
+  const long long id = start.j().value("id", 0LL);
+  const std::string base = "/api/runs/" + std::to_string(id);
+  const auto patch = request(p, http::verb::patch, base + "/params", json{{"W", {80, 90}}}.dump());
+  ASSERT_EQ(patch.status, 200) << patch.body;
+  const auto ended = waitEnded(p, id, 120);
+  ASSERT_EQ(ended.value("status", ""), "completed") << ended.dump();
+  waitStored(p, id);
+  ASSERT_EQ(request(p, http::verb::put, base + "/annotations",
+                    json{{"notes", "The overshoot falls after W is lowered."}, {"tags", {"lab 2"}}}.dump())
+                .status,
+            200);
+  const auto r = get(p, base + "/report.html");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const auto& h = r.body;
+  auto has = [&](const std::string& s) { return h.find(s) != std::string::npos; };
+  // Title, date, software, backend.
+  EXPECT_TRUE(has("<h1>Run " + std::to_string(id) + ": Integral backstepping sliding mode control</h1>"));
+  EXPECT_TRUE(std::regex_search(h, std::regex("20[0-9]{2}-[0-9]{2}-[0-9]{2} [0-9]{2}:[0-9]{2} UTC")));
+  EXPECT_TRUE(has("labd 0.1.0, revision"));
+  EXPECT_TRUE(has("simulation"));
+  // The preset with its thesis reference; the set-up table; the law with its equation numbers.
+  EXPECT_TRUE(has("Sections 2.2.4.2 and 2.3.4.1"));
+  EXPECT_TRUE(has("<h2>Set-up</h2>"));
+  EXPECT_TRUE(has("Nominal model"));
+  EXPECT_TRUE(has("Sensing"));
+  EXPECT_TRUE(has("control period Ts"));
+  EXPECT_TRUE(has("<pre class=\"law\">"));
+  EXPECT_TRUE(has("(2.19)"));
+  // The gains at the start (k as asked) and the change, with its time, old → new, tagged G1 in the plots.
+  EXPECT_TRUE(has("<td><code>k</code></td>"));
+  const auto g1 = h.find("<tr><td>G1</td>");
+  ASSERT_NE(g1, std::string::npos) << "no G1 row in the events table";
+  const std::string row = h.substr(g1, h.find("</tr>", g1) - g1);
+  EXPECT_NE(row.find("W: 100, 100 → 80, 90"), std::string::npos) << row;
+  EXPECT_TRUE(has(">G1</text>"));
+  EXPECT_TRUE(has("<b>80, 90</b>"));  // W at the end
+  // Stability conditions with verdict and margin; metrics with units and definitions, per joint.
+  EXPECT_TRUE(has("<h2>Stability conditions</h2>"));
+  EXPECT_TRUE(has("✓ holds") || has("✗ fails"));
+  EXPECT_TRUE(has("<th class=\"num\">margin</th>"));
+  EXPECT_TRUE(has("data-metric=\"rmse\""));
+  EXPECT_TRUE(has("RMS error e_rms [rad]") || has("[rad]"));
+  EXPECT_TRUE(has("joint q1") && has("joint q2"));
+  // Plots: q against q_d per joint, e, τ and the sliding variable s.
+  EXPECT_TRUE(has("data-figure=\"q:0\""));
+  EXPECT_TRUE(has("data-figure=\"q:1\""));
+  EXPECT_TRUE(has("data-figure=\"e:"));
+  EXPECT_TRUE(has("data-figure=\"tau:"));
+  EXPECT_TRUE(has("data-figure=\"signal:"));
+  EXPECT_TRUE(has("sliding"));
+  // The notes and tags.
+  EXPECT_TRUE(has("The overshoot falls after W is lowered."));
+  EXPECT_TRUE(has("<td>lab 2</td>"));
+}
+
+TEST(LabdReports, PdfOfARunAndOfAComparisonOrAClearReason) {
+  Fixture f;
+  Labd d(f.db, {"--pdf-timeout", std::to_string(kPdfSeconds)});
   const auto p = d.port();
   const long long a = startFast(p, {{"controller", "ibsmc"}}), b = startFast(p, {{"controller", "smc"}});
   waitStored(p, a);
   waitStored(p, b);
-  const auto r = get(p, "/api/runs/" + std::to_string(a) + "/report.pdf?paper=letter");
+  const auto r = getWithin(p, "/api/runs/" + std::to_string(a) + "/report.pdf?paper=letter", kPdfSeconds + 30);
   if (!rl::server::findChromium()) {
     ASSERT_EQ(r.status, 503) << r.body;
     EXPECT_EQ(r.j()["error"], "pdf_unavailable");
@@ -128,7 +197,7 @@ TEST(LabdReports, PdfOfARunAndOfAComparisonOrAClearReason) {
     EXPECT_NE(pdfText(pdf).find("Run " + std::to_string(a) + ": Integral backstepping sliding mode control"), std::string::npos);
     EXPECT_NE(pdfInfo(pdf).find("(letter)"), std::string::npos) << pdfInfo(pdf);
   }
-  const auto c = get(p, "/api/compare/report.pdf?ids=" + std::to_string(a) + "," + std::to_string(b));
+  const auto c = getWithin(p, "/api/compare/report.pdf?ids=" + std::to_string(a) + "," + std::to_string(b), kPdfSeconds + 30);
   ASSERT_EQ(c.status, 200) << c.body;
   const fs::path cpdf = f.dir / "compare.pdf";
   writeFile(cpdf, c.body);
@@ -211,7 +280,8 @@ TEST(LabctlReport, WritesTheReportFromTheDatabase) {
   EXPECT_EQ(WEXITSTATUS(run(std::to_string(id) + " --db '" + f.db.string() + "' --paper a5")), 2);
   EXPECT_EQ(WEXITSTATUS(run(std::to_string(id) + " --db '" + (f.dir / "nope.db").string() + "'")), 2);
   // The PDF, A4 by default; a comparison from two ids.
-  const int rc = run(std::to_string(id) + " " + std::to_string(id2) + " --db '" + f.db.string() + "' --pdf '" + pdf.string() + "'");
+  const int rc = run(std::to_string(id) + " " + std::to_string(id2) + " --db '" + f.db.string() + "' --pdf '" + pdf.string() +
+                    "' --pdf-timeout " + std::to_string(kPdfSeconds));
   if (!rl::server::findChromium()) {
     EXPECT_EQ(WEXITSTATUS(rc), 2);
     EXPECT_NE(readFile(out).find("apt-get install chromium"), std::string::npos);

@@ -1,6 +1,8 @@
 // Headless Chromium as a PDF printer (pdf.hpp).
 #include "robustlab/server/pdf.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <cstring>
 #include <cstdlib>
@@ -76,6 +78,16 @@ std::string readFile(const fs::path& p) {
   return ss.str();
 }
 
+// A PDF that ends with its end-of-file marker (trailing white space allowed).
+bool completePdf(const std::string& pdf) {
+  if (pdf.rfind("%PDF-", 0) != 0) return false;
+  const auto end = pdf.find_last_not_of(" \r\n\t");
+  return end != std::string::npos && end >= 4 && pdf.compare(end - 4, 5, "%%EOF") == 0;
+}
+
+// How long a complete PDF must stay unchanged before a Chromium that has not exited is ended.
+constexpr auto kSettled = std::chrono::milliseconds(1500);
+
 std::string tail(const std::string& s, std::size_t n) {
   std::string t = s.size() > n ? s.substr(s.size() - n) : s;
   for (auto& c : t)
@@ -84,6 +96,13 @@ std::string tail(const std::string& s, std::size_t n) {
 }
 
 }  // namespace
+
+namespace {
+std::atomic<long long> gDefaultTimeoutMs{90000};
+}  // namespace
+
+std::chrono::milliseconds defaultPdfTimeout() { return std::chrono::milliseconds(gDefaultTimeoutMs.load()); }
+void setDefaultPdfTimeout(std::chrono::milliseconds timeout) { gDefaultTimeoutMs.store(timeout.count()); }
 
 std::optional<fs::path> findChromium() {
   if (const char* env = std::getenv("ROBUSTLAB_CHROMIUM"); env && *env) {
@@ -117,7 +136,8 @@ std::string htmlToPdf(const std::string& html, const PdfOptions& opt) {
   } else if (!executable(chromium)) {
     throw PdfError(PdfError::Kind::unavailable, "'" + chromium.string() + "' is not an executable. " + chromiumHowTo());
   }
-  if (!turns().acquire(deadline))
+  const auto turnDeadline = opt.turnWait.count() < 0 ? deadline : std::min(deadline, Clock::now() + opt.turnWait);
+  if (!turns().acquire(turnDeadline))
     throw PdfError(PdfError::Kind::busy, "every PDF printer is busy; try again in a minute");
   struct Release {
     ~Release() { turns().release(); }
@@ -137,6 +157,7 @@ std::string htmlToPdf(const std::string& html, const PdfOptions& opt) {
                                    "--headless",
                                    "--no-sandbox",
                                    "--disable-gpu",
+                                   "--disable-dev-shm-usage",
                                    "--disable-quic",
                                    "--no-first-run",
                                    "--disable-background-networking",
@@ -183,23 +204,40 @@ std::string htmlToPdf(const std::string& html, const PdfOptions& opt) {
   if (rc != 0)
     throw PdfError(PdfError::Kind::failed, "cannot start Chromium (" + chromium.string() + "): " + std::strerror(rc));
 
+  // Done when Chromium exits, or (some versions linger after printing) when
+  // the PDF is complete and has not grown for a while.
   int status = 0;
-  bool exited = false;
+  bool exited = false, complete = false;
+  std::uintmax_t lastSize = 0;
+  auto stableSince = Clock::now();
   while (Clock::now() < deadline) {
     const pid_t w = waitpid(pid, &status, WNOHANG);
     if (w == pid) {
       exited = true;
       break;
     }
+    std::error_code ec;
+    const auto size = fs::file_size(out, ec);
+    if (!ec && size != lastSize) {
+      lastSize = size;
+      stableSince = Clock::now();
+    } else if (!ec && size > 0 && Clock::now() - stableSince > kSettled && completePdf(readFile(out))) {
+      complete = true;
+      break;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(40));
   }
-  kill(-pid, SIGKILL);  // the group: what is left of Chromium's helpers, or Chromium itself on a timeout
+  kill(-pid, SIGKILL);  // the group: what is left of Chromium's helpers, or Chromium itself
   if (!exited) {
     waitpid(pid, &status, 0);
-    throw PdfError(PdfError::Kind::timeout, "Chromium did not print the report within " +
-                                                std::to_string(opt.timeout.count() / 1000) + " s");
+    if (!complete)
+      throw PdfError(PdfError::Kind::timeout, "Chromium did not print the report within " +
+                                                  std::to_string(opt.timeout.count() / 1000) + " s");
+    status = 0;
   }
   std::string pdf = readFile(out);
+  if (!completePdf(pdf) && pdf.rfind("%PDF-", 0) == 0)
+    throw PdfError(PdfError::Kind::failed, "Chromium wrote an incomplete PDF (" + std::to_string(pdf.size()) + " bytes)");
   if (pdf.rfind("%PDF-", 0) != 0) {
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
     throw PdfError(PdfError::Kind::failed, std::string("Chromium printed no PDF (") +

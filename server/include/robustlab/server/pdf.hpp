@@ -3,8 +3,10 @@
 // Chromium is found at $ROBUSTLAB_CHROMIUM, else /usr/bin/chromium, else
 // chromium, chromium-browser or google-chrome on PATH. Each conversion runs in
 // its own temporary profile and directory, in its own process group, killed
-// at the timeout; at most two run at once (the others wait their turn within
-// the timeout). The caller's thread blocks: run it off I/O threads.
+// at the timeout, or once the PDF is complete and unchanged for 1.5 s when
+// Chromium lingers after printing; at most two run at once (the others wait
+// their turn within the timeout). The caller's thread blocks: run it off I/O
+// threads.
 #pragma once
 
 #include <chrono>
@@ -25,9 +27,17 @@ class PdfError : public std::runtime_error {
   Kind kind_;
 };
 
+// The timeout of conversions that do not set one: 90 s unless set (labd --pdf-timeout).
+std::chrono::milliseconds defaultPdfTimeout();
+void setDefaultPdfTimeout(std::chrono::milliseconds timeout);
+
 struct PdfOptions {
-  std::filesystem::path chromium;           // empty: found as above
-  std::chrono::milliseconds timeout{90000};  // waiting for a turn included
+  std::filesystem::path chromium;                        // empty: found as above
+  std::chrono::milliseconds timeout = defaultPdfTimeout();  // waiting for a turn included
+  // How long to wait for a turn when two conversions already run (negative:
+  // within the timeout). A server keeps it short so that waiting requests do
+  // not hold its workers: PdfError busy past it.
+  std::chrono::milliseconds turnWait{-1};
 };
 
 // The Chromium executable, or nullopt.
