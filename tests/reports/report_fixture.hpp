@@ -1,5 +1,5 @@
 // Test helpers for the reports: a short run of a preset, its detail as labd
-// stores it, and checks of PDF files with poppler's pdftotext/pdftoppm.
+// stores it, and checks of PDF files with poppler's pdftotext/pdftoppm (pages as PGM).
 #pragma once
 
 #include "robustlab/db/database.hpp"
@@ -9,8 +9,8 @@
 #include "robustlab/server/report.hpp"
 #include "robustlab/server/run_manager.hpp"
 
-#include <zlib.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -113,62 +113,25 @@ inline std::string pdfInfo(const fs::path& pdf) {
   return readFile(out);
 }
 
-// An 8-bit grayscale PNG (as pdftoppm -png -gray writes it) decoded with zlib.
+// A page as 8-bit grey levels.
 struct Gray {
   int width = 0, height = 0;
   std::vector<unsigned char> px;
 };
 
-inline std::uint32_t be32(const unsigned char* p) {
-  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3];
-}
-
-inline Gray decodeGrayPng(const std::string& file) {
+// A binary PGM (P5, maxval 255), as pdftoppm -gray writes it; empty when it is not one.
+inline Gray decodePgm(const std::string& file) {
   Gray g;
-  const auto* d = reinterpret_cast<const unsigned char*>(file.data());
-  if (file.size() < 8 || file.compare(1, 3, "PNG") != 0) return g;
-  std::string idat;
-  int bitDepth = 0, colorType = -1;
-  for (std::size_t i = 8; i + 8 <= file.size();) {
-    const std::uint32_t len = be32(d + i);
-    const std::string type = file.substr(i + 4, 4);
-    if (i + 12 + len > file.size()) break;
-    if (type == "IHDR") {
-      g.width = static_cast<int>(be32(d + i + 8));
-      g.height = static_cast<int>(be32(d + i + 12));
-      bitDepth = d[i + 16];
-      colorType = d[i + 17];
-    } else if (type == "IDAT") {
-      idat.append(file, i + 8, len);
-    }
-    i += 12 + len;
-  }
-  if (bitDepth != 8 || colorType != 0 || g.width <= 0) return {};
-  const std::size_t stride = static_cast<std::size_t>(g.width) + 1;
-  std::vector<unsigned char> raw(stride * static_cast<std::size_t>(g.height));
-  uLongf n = raw.size();
-  if (uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) != Z_OK || n != raw.size()) return {};
-  g.px.assign(static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height), 0);
-  const std::size_t w = static_cast<std::size_t>(g.width);
-  for (std::size_t y = 0; y < static_cast<std::size_t>(g.height); ++y) {
-    const unsigned char f = raw[y * stride];
-    for (std::size_t x = 0; x < w; ++x) {
-      const int a = x ? g.px[y * w + x - 1] : 0, b = y ? g.px[(y - 1) * w + x] : 0, c = x && y ? g.px[(y - 1) * w + x - 1] : 0;
-      int v = raw[y * stride + 1 + x];
-      switch (f) {
-        case 1: v += a; break;
-        case 2: v += b; break;
-        case 3: v += (a + b) / 2; break;
-        case 4: {
-          const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-          v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
-          break;
-        }
-        default: break;
-      }
-      g.px[y * w + x] = static_cast<unsigned char>(v & 0xFF);
-    }
-  }
+  std::istringstream in(file);
+  std::string magic;
+  int maxval = 0;
+  in >> magic >> g.width >> g.height >> maxval;
+  if (magic != "P5" || maxval != 255 || g.width <= 0 || g.height <= 0) return {};
+  in.get();  // the single white-space byte before the raster
+  const std::size_t n = static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height);
+  const auto at = static_cast<std::size_t>(in.tellg());
+  if (file.size() < at + n) return {};
+  g.px.assign(file.begin() + static_cast<std::ptrdiff_t>(at), file.begin() + static_cast<std::ptrdiff_t>(at + n));
   return g;
 }
 
@@ -180,18 +143,18 @@ inline double inkShare(const Gray& g) {
   return static_cast<double>(dark) / static_cast<double>(g.px.size());
 }
 
-// Every page of a PDF rendered by pdftoppm to grayscale PNG at `dpi`.
+// Every page of a PDF rendered by pdftoppm to grey levels (PGM) at `dpi`.
 inline std::vector<Gray> renderPages(const fs::path& pdf, int dpi = 30) {
   const fs::path prefix = pdf.string() + "-page";
-  sh("pdftoppm -png -gray -r " + std::to_string(dpi) + " '" + pdf.string() + "' '" + prefix.string() + "' 2>/dev/null");
+  sh("pdftoppm -gray -r " + std::to_string(dpi) + " '" + pdf.string() + "' '" + prefix.string() + "' 2>/dev/null");
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(pdf.parent_path()))
-    if (e.path().string().rfind(prefix.string(), 0) == 0 && e.path().extension() == ".png") files.push_back(e.path());
+    if (e.path().string().rfind(prefix.string(), 0) == 0 && e.path().extension() == ".pgm") files.push_back(e.path());
   std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
     return a.string().size() != b.string().size() ? a.string().size() < b.string().size() : a < b;
   });
   std::vector<Gray> out;
-  for (const auto& f : files) out.push_back(decodeGrayPng(readFile(f)));
+  for (const auto& f : files) out.push_back(decodePgm(readFile(f)));
   return out;
 }
 

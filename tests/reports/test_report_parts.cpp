@@ -107,9 +107,17 @@ TEST(Plot, VectorLinesDistinctWithoutColourAndEventsTagged) {
   EXPECT_NE(svg.find("viewBox"), std::string::npos);
   // Three lines, three different dash patterns (solid, dashed, dotted): grayscale-safe.
   std::set<std::string> dashes;
-  std::regex poly("<polyline[^>]*?(stroke-dasharray=\"([^\"]*)\")?[^>]*points=");
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), poly); it != std::sregex_iterator(); ++it)
-    dashes.insert((*it)[2].str());
+  // Each line's tag, then its dash pattern ("" for solid) wherever the attribute stands in the tag.
+  const std::regex poly("<polyline[^>]*>"), dash("stroke-dasharray=\"([^\"]*)\"");
+  int lines = 0;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), poly); it != std::sregex_iterator(); ++it) {
+    const std::string tag = it->str();
+    if (tag.find("points=") == std::string::npos) continue;
+    ++lines;
+    std::smatch m;
+    dashes.insert(std::regex_search(tag, m, dash) ? m[1].str() : std::string());
+  }
+  EXPECT_EQ(lines, 3);
   EXPECT_EQ(dashes.size(), 3u);
   EXPECT_NE(svg.find(">G1</text>"), std::string::npos);
   EXPECT_NE(svg.find(">S1</text>"), std::string::npos);

@@ -188,13 +188,52 @@ TEST(PresetReports, PrintedByChromiumThePagesCarryTheTitlesAndAreNotBlank) {
   EXPECT_NE(pdfInfo(pdf).find("(A4)"), std::string::npos) << pdfInfo(pdf);
   const int pages = pdfPages(pdf);
   ASSERT_GE(pages, static_cast<int>(reports.size()));
-  // Each report starts on a page whose text begins with its title.
+  // Each report starts on a page whose text holds its title (a long title wraps, at a hyphen too).
+  auto flat = [](const std::string& t) {
+    return std::regex_replace(std::regex_replace(t, std::regex("-\\s+"), "-"), std::regex("\\s+"), " ");
+  };
   std::size_t found = 0;
   for (int p = 1; p <= pages && found < reports.size(); ++p) {
-    const std::string text = pdfPageText(pdf, p);
-    if (text.find(reports[found].title) != std::string::npos && text.find("Summary") != std::string::npos) ++found;
+    const std::string text = flat(pdfPageText(pdf, p));
+    if (text.find(flat(reports[found].title)) != std::string::npos && text.find("Summary") != std::string::npos) ++found;
   }
-  EXPECT_EQ(found, reports.size()) << "titles found in order: " << found;
+  EXPECT_EQ(found, reports.size()) << "titles found in order: " << found << "; looking for '"
+                                   << (found < reports.size() ? reports[found].title : "") << "'; page 1 reads: "
+                                   << pdfPageText(pdf, 1).substr(0, 400);
+  // No figure is split across pages: its last legend entry (at the figure's top) is on the
+  // page of its caption (at its bottom), for every figure of every report.
+  std::vector<int> startPage;
+  for (int p = 1, r = 0; p <= pages && r < static_cast<int>(reports.size()); ++p)
+    if (flat(pdfPageText(pdf, p)).find(flat(reports[static_cast<std::size_t>(r)].title)) != std::string::npos)
+      startPage.push_back(p), ++r;
+  ASSERT_EQ(startPage.size(), reports.size());
+  std::vector<std::string> pageText(static_cast<std::size_t>(pages) + 1);
+  for (int p = 1; p <= pages; ++p) pageText[static_cast<std::size_t>(p)] = flat(pdfPageText(pdf, p));
+  // (The figures found by plain search: std::regex recurses per character on long inputs.)
+  const std::regex legend("<text x=\"[0-9.]+\" y=\"[0-9.]+\">([^<]+)</text>"), number("<b>Figure ([0-9]+)\\.</b>");
+  int checked = 0;
+  for (std::size_t r = 0; r < reports.size(); ++r) {
+    const int first = startPage[r], last = r + 1 < reports.size() ? startPage[r + 1] - 1 : pages;
+    const auto& h = reports[r].html;
+    for (auto a = h.find("<figure "); a != std::string::npos; a = h.find("<figure ", a + 1)) {
+      const auto svgEnd = h.find("</svg>", a), end = h.find("</figure>", a);
+      if (svgEnd == std::string::npos || end == std::string::npos) break;
+      // The legend entries are the SVG's last texts; the caption follows the SVG.
+      const auto legendFrom = h.rfind("<line x1=", h.rfind("<text x=", svgEnd));
+      const std::string legendPart = h.substr(legendFrom, svgEnd - legendFrom), captionPart = h.substr(svgEnd, end - svgEnd);
+      std::smatch lm, nm;
+      if (!std::regex_search(legendPart, lm, legend) || !std::regex_search(captionPart, nm, number)) continue;
+      const std::string caption = "Figure " + nm[1].str() + ". ", label = flat(lm[1].str());
+      int at = 0;
+      for (int p = first; p <= last && !at; ++p)
+        if (pageText[static_cast<std::size_t>(p)].find(caption) != std::string::npos) at = p;
+      ASSERT_NE(at, 0) << reports[r].id << ": no page with '" << caption << "'";
+      EXPECT_NE(pageText[static_cast<std::size_t>(at)].find(label), std::string::npos)
+          << reports[r].id << ": " << caption << "split: its legend '" << label << "' is not on its page " << at;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, static_cast<int>(3 * reports.size()));
   const auto images = renderPages(pdf);
   ASSERT_EQ(static_cast<int>(images.size()), pages);
   for (std::size_t i = 0; i < images.size(); ++i) {

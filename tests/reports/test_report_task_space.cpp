@@ -160,7 +160,9 @@ TEST(TaskSpaceReports, MatlabFileHasTheAxesAndTheTaskChannels) {
       }
     }
     // An axis is not in the joints' struct.
-    if (task) EXPECT_EQ(Mat_VarGetStructFieldByName(metrics.v, n.c_str(), 0), nullptr) << n;
+    if (task) {
+      EXPECT_EQ(Mat_VarGetStructFieldByName(metrics.v, n.c_str(), 0), nullptr) << n;
+    }
   }
   Mat_Close(mat);
 }

@@ -289,8 +289,9 @@ TEST(LabctlReport, WritesTheReportFromTheDatabase) {
   }
   ASSERT_EQ(rc, 0) << readFile(out);
   EXPECT_EQ(readFile(pdf).substr(0, 5), "%PDF-");
-  if (have("pdftotext"))
+  if (have("pdftotext")) {
     EXPECT_NE(pdfText(pdf).find("Comparison of runs " + std::to_string(id) + " and " + std::to_string(id2)), std::string::npos);
+  }
 }
 
 }  // namespace
