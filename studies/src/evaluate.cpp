@@ -57,6 +57,11 @@ std::string numberText(double v) {
 
 }  // namespace
 
+std::optional<double> reduceValues(const MetricRef& ref, std::vector<std::optional<double>> values,
+                                   std::optional<double> undefinedValue) {
+  return reduce(ref, std::move(values), undefinedValue);
+}
+
 json metricsJson(const std::vector<lab::JointMetrics>& metrics) {
   json out = json::object();
   for (const auto& name : lab::metricNames()) out[name] = json::array();

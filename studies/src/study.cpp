@@ -86,7 +86,7 @@ std::pair<std::string, int> splitJoint(const std::string& key, int dof, const st
   return {key.substr(0, open), j - 1};
 }
 
-MetricRef parseMetricRef(const json& j, int dof, const std::string& where) {
+MetricRef metricRefOf(const json& j, int dof, const std::string& where) {
   MetricRef r;
   if (!j.contains("metric")) throw StudyError(where + ": missing field 'metric'", lab::metricNames());
   r.metric = text(j, "metric", where);
@@ -129,6 +129,8 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603U
 }
 
 }  // namespace
+
+MetricRef parseMetricRef(const json& j, int dof, const std::string& where) { return metricRefOf(j, dof, where); }
 
 const char* toString(Sampling s) {
   switch (s) {
@@ -521,7 +523,7 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
       const std::string w = where + ".objectives[" + std::to_string(i) + "]";
       onlyKeys(o[i], w, {"metric", "joint", "weight", "undefined"});
       Objective ob;
-      ob.ref = parseMetricRef(o[i], s->dof, w);
+      ob.ref = metricRefOf(o[i], s->dof, w);
       if (o[i].contains("weight")) ob.weight = number(o[i].at("weight"), w + ".weight");
       if (o[i].contains("undefined")) ob.undefinedValue = number(o[i].at("undefined"), w + ".undefined");
       st.objectives.push_back(ob);
@@ -560,7 +562,7 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
         const std::string wm = w + ".metrics[" + std::to_string(i) + "]";
         onlyKeys(m[i], wm, {"metric", "joint", "min", "max"});
         MetricBound b;
-        b.ref = parseMetricRef(m[i], s->dof, wm);
+        b.ref = metricRefOf(m[i], s->dof, wm);
         if (m[i].contains("min")) b.min = number(m[i].at("min"), wm + ".min");
         if (m[i].contains("max")) b.max = number(m[i].at("max"), wm + ".max");
         if (!b.min && !b.max) throw StudyError(wm + ": give 'min', 'max' or both");

@@ -25,6 +25,9 @@ struct RunRequest {
 // A metric reduced over joints with the objective's rule for undefined values.
 std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::JointMetrics>& metrics,
                                    std::optional<double> undefinedValue, double duration);
+// The same over one metric's per-joint values (nullopt where undefined on a joint).
+std::optional<double> reduceValues(const MetricRef& ref, std::vector<std::optional<double>> values,
+                                   std::optional<double> undefinedValue);
 // The default stand-in for an undefined metric (see Objective::undefinedValue).
 std::optional<double> defaultUndefined(const std::string& metric, double duration);
 

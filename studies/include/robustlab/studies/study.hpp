@@ -155,7 +155,9 @@ struct Study {
 Study parseStudy(const nlohmann::json& j, const lab::ScenarioLibrary& lib);
 Study loadStudy(const std::filesystem::path& file, const lab::ScenarioLibrary& lib);
 
-// Parsers shared with the tuner.
+// Parsers shared with the tuner and the exercises' criteria.
+// {"metric": NAME[, "joint": j (from 1) | "max" | "min" | "mean" | "sum" | "rms"]}.
+MetricRef parseMetricRef(const nlohmann::json& j, int dof, const std::string& where);
 Dimension parseDimension(const nlohmann::json& j, const std::string& where);
 std::vector<GainAxis> parseGains(const nlohmann::json& j, const lab::Scenario& s, const std::string& controller,
                                  const std::string& where);
