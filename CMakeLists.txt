@@ -27,13 +27,14 @@ find_package(PkgConfig REQUIRED)
 set(ROBUSTLAB_SCENARIO_DIR "${CMAKE_SOURCE_DIR}/scenarios")
 set(ROBUSTLAB_DATA_DIR "${CMAKE_SOURCE_DIR}")
 
-# Dependency order (one way): sim <- controllers <- lab <- {hardware, db} <- studies <- server.
+# Dependency order (one way): sim <- controllers <- lab <- {hardware, db} <- studies <- exercises <- server.
 add_subdirectory(sim)
 add_subdirectory(controllers)
 add_subdirectory(lab)
 add_subdirectory(hardware)
 add_subdirectory(db)
 add_subdirectory(studies)
+add_subdirectory(exercises)
 add_subdirectory(server)
 add_subdirectory(cli)
 
