@@ -69,5 +69,6 @@ void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);      
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
 void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
 void registerTuneCommands(CLI::App& app, Context& ctx, Commands& commands);       // tune
+void registerExerciseCommands(CLI::App& app, Context& ctx, Commands& commands);   // exercises [show|check]
 
 }  // namespace rl::cli

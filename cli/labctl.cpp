@@ -8,6 +8,7 @@
 //   labctl hw scan|emulate|calibrate ...   (the hardware layer; see hardware/commands.hpp)
 //   labctl study run FILE [--jobs N] [--db FILE] [--shard i/N] | export | list | submit | status | gather
 //   labctl tune FILE [--jobs N] [--db FILE] [--json]
+//   labctl exercises [--json] | exercises show ID | exercises check ID|--all [--json]
 //
 // Exit codes: 0 success, 2 bad input (unknown names, out-of-range values),
 // 3 a run diverged, 1 anything else.
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   registerHardwareCommands(app, ctx, commands);
   registerStudyCommands(app, ctx, commands);
   registerTuneCommands(app, ctx, commands);
+  registerExerciseCommands(app, ctx, commands);
 
   try {
     app.parse(argc, argv);
