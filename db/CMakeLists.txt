@@ -7,6 +7,7 @@ add_library(robustlab_db
   src/database.cpp
   src/studies.cpp
   src/history.cpp
+  src/exercises.cpp
 )
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -126,6 +126,42 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // Teaching-lab exercises: attempts (runs started for a task) and
+    // submissions with their grades (db/src/exercises.cpp).
+    Migration{"0010-exercises", R"sql(
+CREATE TABLE exercise_attempts (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  exercise_hash TEXT NOT NULL,
+  created_at TEXT NOT NULL
+);
+CREATE INDEX exercise_attempts_by_task ON exercise_attempts(exercise, task);
+CREATE TABLE exercise_submissions (
+  id INTEGER PRIMARY KEY,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  user_id INTEGER NOT NULL DEFAULT 0,
+  student TEXT NOT NULL,
+  class TEXT NOT NULL DEFAULT '',
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  answers TEXT NOT NULL DEFAULT '{}',
+  submitted_at TEXT NOT NULL,
+  late INTEGER NOT NULL DEFAULT 0,
+  exercise_hash TEXT NOT NULL,
+  grade TEXT NOT NULL,
+  points REAL NOT NULL,
+  max_points REAL NOT NULL,
+  passed INTEGER NOT NULL,
+  pending INTEGER NOT NULL,
+  override_points REAL,
+  override_comment TEXT NOT NULL DEFAULT '',
+  override_by TEXT NOT NULL DEFAULT '',
+  override_at TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX exercise_submissions_by_student ON exercise_submissions(exercise, task, user_id, student);
+CREATE INDEX exercise_submissions_by_class ON exercise_submissions(class);
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.
