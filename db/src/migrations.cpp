@@ -1,6 +1,7 @@
 #include "robustlab/db/migrations.hpp"
 
 #include "robustlab/db/database.hpp"
+#include "robustlab/db/series.hpp"
 #include "robustlab/db/sqlite.hpp"
 
 #include <algorithm>
@@ -126,6 +127,14 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // Series chunks compressed (db/series.hpp): converts the raw float64 chunks of older runs.
+    Migration{"0005-series-compressed", "", convertRawSeries},
+    // A metric row says which space it belongs to (joint or task) and its units, so that a stored
+    // run reads back exactly as it ended (task-space axes stay axes; '' = not recorded: older runs).
+    Migration{"0006-metric-units", R"sql(
+ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
     // Teaching-lab exercises: attempts (runs started for a task) and
     // submissions with their grades (db/src/exercises.cpp).
     Migration{"0010-exercises", R"sql(
