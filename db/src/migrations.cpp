@@ -135,6 +135,7 @@ CREATE TABLE run_notes (
 ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
+)sql"},
     // Teaching-lab exercises: attempts (runs started for a task) and
     // submissions with their grades (db/src/exercises.cpp).
     Migration{"0010-exercises", R"sql(
