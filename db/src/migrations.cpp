@@ -138,7 +138,7 @@ ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
 )sql"},
     // Teaching-lab exercises: attempts (runs started for a task) and
     // submissions with their grades (db/src/exercises.cpp).
-    Migration{"0010-exercises", R"sql(
+    Migration{"0011-exercises", R"sql(
 CREATE TABLE exercise_attempts (
   run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
   exercise TEXT NOT NULL,

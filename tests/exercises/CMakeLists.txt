@@ -2,7 +2,7 @@
 # metrics, diverged runs), the format's errors, and the shipped course — every
 # task's reference solution passes and its typical wrong answer fails
 # (`labctl exercises check ID`, one test per exercise).
-robustlab_test(test_exercises SOURCES test_grading.cpp test_exercise_format.cpp LIBS robustlab_exercises)
+robustlab_test(test_exercises SOURCES test_grading.cpp test_exercise_format.cpp test_submission_store.cpp LIBS robustlab_exercises)
 file(GLOB ROBUSTLAB_EXERCISE_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/exercises/*/exercise.json)
 foreach(f ${ROBUSTLAB_EXERCISE_FILES})
   get_filename_component(dir ${f} DIRECTORY)
