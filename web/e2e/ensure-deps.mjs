@@ -7,7 +7,7 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 const webDir = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
-const need = ['vitest', 'vite', 'uplot', 'three', 'urdf-loader', 'playwright-core', 'ws', 'typescript'];
+const need = ['vitest', 'vite', 'uplot', 'three', 'urdf-loader', 'katex', 'playwright-core', 'ws', 'typescript'];
 const missing = need.filter((p) => !fs.existsSync(path.join(webDir, 'node_modules', p, 'package.json')));
 if (missing.length) {
   console.log(`web: installing locked dependencies (missing: ${missing.join(', ')})`);

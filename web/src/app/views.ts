@@ -1,6 +1,7 @@
 // The view table: one row per page of the dashboard (see app/router.ts). New pages — sign-in
 // and booking (accounts), exercises, studies — add a module and a row here.
 import { CompareView } from '../ui/compare';
+import { ExercisesView } from '../ui/exercises';
 import { HistoryView } from '../ui/history';
 import { LiveView } from '../ui/live/view';
 import { navigate, type ViewModule } from './router';
@@ -16,6 +17,7 @@ export function makeViews(): Views {
   const live = new LiveView();
   const history = new HistoryView();
   const compare = new CompareView();
+  const exercises = new ExercisesView();
   history.onOpen = (id) => navigate(`#/run/${id}`);
   history.onCompare = (ids) => navigate(`#/compare?ids=${ids.join(',')}`);
   const table: ViewModule[] = [
@@ -45,6 +47,7 @@ export function makeViews(): Views {
       },
       onTheme: () => compare.onTheme(),
     },
+    { id: 'exercises', label: 'Exercises', el: exercises.el, show: (m) => exercises.show(m.parts) },
   ];
   return { live, history, compare, table };
 }

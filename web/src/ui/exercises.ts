@@ -1,0 +1,364 @@
+// The exercises pages (docs/exercises.md): #/exercises lists the course; #/exercises/ID opens an
+// exercise (instructions with equations, then per task: the gains the student may set, a run
+// of the task, its submission and the grade per criterion with the measured value, the bound
+// and the feedback); #/exercises/class/NAME is the instructor's grade table (students × tasks,
+// filters, each cell opening the submitted run, CSV export); the preview runs the reference
+// solutions and the typical wrong answers.
+import katex from 'katex';
+import 'katex/dist/katex.min.css';
+import './exercises.css';
+import { apiErrorFrom, errorMessage } from '../lib/errors';
+import {
+  cellState,
+  filterStudents,
+  gainProblem,
+  measuredText,
+  parseGain,
+  pointsText,
+  type CellState,
+  type ClassGrades,
+  type ExerciseDetail,
+  type ExerciseParam,
+  type ExerciseSummary,
+  type ExerciseTask,
+  type Grade,
+  type Submission,
+} from '../lib/exercises';
+import { renderInstructions } from '../lib/exercises-markdown';
+import { fmtDate } from '../lib/format';
+import { clear, h, toast } from './dom';
+
+async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
+  const init: RequestInit = { method, headers: { Accept: 'application/json' } };
+  if (body !== undefined) {
+    init.body = JSON.stringify(body);
+    (init.headers as Record<string, string>)['Content-Type'] = 'application/json';
+  }
+  const res = await fetch(url, init);
+  const text = await res.text();
+  if (!res.ok) throw apiErrorFrom(res.status, text);
+  return JSON.parse(text) as T;
+}
+
+const enc = encodeURIComponent;
+
+function mathHtml(tex: string, display: boolean): string {
+  try {
+    return katex.renderToString(tex, { displayMode: display, throwOnError: false, output: 'htmlAndMathml' });
+  } catch {
+    return tex;
+  }
+}
+
+function markdown(md: string, cls = 'ex-md'): HTMLElement {
+  const el = h('div', { class: cls });
+  el.innerHTML = renderInstructions(md, mathHtml);  // escaped source, KaTeX's own markup
+  return el;
+}
+
+async function waitEnded(id: number, onTick: (t: number) => void): Promise<{ status: string; cause?: string }> {
+  for (;;) {
+    const r = await call<{ status: string; cause?: string; t_end?: number }>('GET', `/api/runs/${id}`);
+    if (r.status !== 'running') return r;
+    onTick(r.t_end ?? 0);
+    await new Promise((res) => setTimeout(res, 250));
+  }
+}
+
+export function gradeView(g: Grade, s?: Submission): HTMLElement {
+  const rows = g.criteria.map((c) =>
+    h(
+      'tr',
+      { class: c.passed ? 'pass' : 'fail', 'data-criterion': c.name },
+      h('td', { class: 'mark' }, c.passed ? '✓' : '✗'),
+      h('td', null, c.name),
+      h('td', { class: 'num' }, measuredText(c.measured)),
+      h('td', null, c.bound),
+      h('td', { class: 'num' }, pointsText(c.earned, c.points)),
+      h('td', { class: 'feedback' }, c.feedback),
+    ),
+  );
+  const qrows = g.questions.map((q) =>
+    h(
+      'tr',
+      { class: q.passed === null ? 'pending' : q.passed ? 'pass' : 'fail', 'data-question': q.id },
+      h('td', { class: 'mark' }, q.passed === null ? '…' : q.passed ? '✓' : '✗'),
+      h('td', null, `question ${q.id}`),
+      h('td', null, q.answer === null || q.answer === undefined ? '—' : String(q.answer)),
+      h('td', null, q.expected && typeof q.expected === 'object' && 'value' in (q.expected as object) ? `${measuredText((q.expected as { value: number }).value)} ± ${measuredText((q.expected as { tolerance: number }).tolerance)}` : ''),
+      h('td', { class: 'num' }, pointsText(q.earned, q.points)),
+      h('td', { class: 'feedback' }, q.feedback),
+    ),
+  );
+  const head = h(
+    'div',
+    { class: 'grade-head' },
+    h('strong', { class: g.passed ? 'ok' : 'bad', 'data-grade': g.passed ? 'passed' : 'failed' }, g.passed ? (g.pending ? 'Passed (a written answer awaits your instructor)' : 'Passed') : 'Not passed'),
+    ' ',
+    h('span', { class: 'points' }, pointsText(s ? s.final_points : g.points, g.max_points), ' points'),
+    s?.override ? h('span', { class: 'muted' }, ` (set by ${s.override.by}: ${s.override.comment})`) : null,
+    s?.late ? h('span', { class: 'badge late' }, 'late') : null,
+    s?.run ? h('a', { href: `#/run/${s.run}`, class: 'btn btn-sm' }, `run ${s.run}`) : null,
+  );
+  return h(
+    'div',
+    { class: 'grade card', 'data-submission': s?.id ?? '' },
+    head,
+    g.notes.length ? h('div', { class: 'muted' }, g.notes.join('; ')) : null,
+    h('table', { class: 'grade-table' }, h('thead', null, h('tr', null, h('th'), h('th', null, 'criterion'), h('th', null, 'measured'), h('th', null, 'bound'), h('th', null, 'points'), h('th', null, 'feedback'))), h('tbody', null, rows, qrows)),
+  );
+}
+
+class TaskCard {
+  readonly el: HTMLElement;
+  private controllerSel = h('select', { class: 'ex-controller' });
+  private paramsBox = h('div', { class: 'ex-params' });
+  private answers = new Map<string, () => unknown>();
+  private status = h('div', { class: 'ex-status muted', role: 'status' });
+  private gradeBox = h('div', { class: 'ex-grade' });
+  private runBtn = h('button', { type: 'button', class: 'btn btn-primary', 'data-action': 'run' }, 'Run');
+  private submitBtn = h('button', { type: 'button', class: 'btn', 'data-action': 'submit', disabled: true }, 'Submit');
+  private inputs = new Map<string, HTMLInputElement>();
+  private runId: number | null = null;
+
+  constructor(private ex: ExerciseDetail, private task: ExerciseTask) {
+    for (const c of task.controllers) this.controllerSel.append(h('option', { value: c }, ex.controllers_detail[c]?.name ?? c));
+    this.controllerSel.addEventListener('change', () => this.renderParams());
+    this.runBtn.addEventListener('click', () => void this.run());
+    this.submitBtn.addEventListener('click', () => void this.submit());
+    if (!task.needs_run) {
+      this.submitBtn.disabled = false;
+      this.runBtn.hidden = true;
+    }
+    const you = task.you;
+    const questions = task.questions.map((q) => this.questionField(q));
+    this.el = h(
+      'section',
+      { class: 'ex-task card', 'data-task': task.id },
+      h('h3', null, task.title, ' ', h('span', { class: 'muted' }, `${task.max_points} points`)),
+      markdown(task.instructions),
+      h('div', { class: 'muted' }, `${task.backend === 'hardware' ? 'On the arm' + (task.simulation_allowed ? ' (or its simulation)' : '') : 'Simulation'}, ${task.duration} s`, task.plant ? `; plant: ${task.plant}` : ''),
+      h('ul', { class: 'ex-criteria' }, task.criteria.map((c) => h('li', null, `${c.name} — ${c.points} pt`))),
+      task.needs_run ? h('div', { class: 'ex-form' }, h('label', null, 'controller ', this.controllerSel), this.paramsBox) : null,
+      questions.length ? h('div', { class: 'ex-questions' }, questions) : null,
+      h('div', { class: 'ex-actions' }, this.runBtn, this.submitBtn, this.status),
+      h('div', { class: 'muted ex-left' }, you ? (you.submissions_left === null ? `${you.submissions_used} submitted` : `${you.submissions_left} submissions left`) : ''),
+      this.gradeBox,
+    );
+    this.renderParams();
+    if (you?.latest) this.gradeBox.replaceChildren(h('div', { class: 'muted' }, `Your latest submission (${fmtDate(you.latest.submitted_at)}):`), gradeView(you.latest.grade, you.latest));
+  }
+
+  private questionField(q: ExerciseTask['questions'][number]): HTMLElement {
+    let field: HTMLElement;
+    if (q.kind === 'choice') {
+      const name = `q-${this.task.id}-${q.id}`;
+      const opts = (q.choices ?? []).map((c, i) => h('label', { class: 'choice' }, h('input', { type: 'radio', name, value: String(i) }), ' ', c));
+      field = h('div', null, opts);
+      this.answers.set(q.id, () => {
+        const sel = field.querySelector<HTMLInputElement>('input:checked');
+        return sel ? Number(sel.value) : null;
+      });
+    } else if (q.kind === 'number') {
+      const inp = h('input', { type: 'number', step: 'any', 'data-question': q.id });
+      field = h('span', null, inp, q.unit ? ` ${q.unit}` : '');
+      this.answers.set(q.id, () => (inp.value === '' ? null : Number(inp.value)));
+    } else {
+      const ta = h('textarea', { rows: 3, cols: 60, 'data-question': q.id });
+      field = ta;
+      this.answers.set(q.id, () => ta.value || null);
+    }
+    return h('div', { class: 'ex-question' }, markdown(q.text, 'ex-md inline'), field);
+  }
+
+  private renderParams(): void {
+    const c = this.ex.controllers_detail[this.controllerSel.value];
+    this.inputs.clear();
+    if (!c) return;
+    const editable = c.params.filter((p) => p.editable);
+    const locked = c.params.filter((p) => !p.editable);
+    clear(
+      this.paramsBox,
+      h('div', { class: 'ex-editable' }, editable.map((p) => this.paramField(p))),
+      locked.length ? h('div', { class: 'muted ex-locked' }, 'fixed: ', locked.map((p) => `${p.name} = ${(p.value ?? []).join(', ')}`).join('; ')) : null,
+    );
+  }
+
+  private paramField(p: ExerciseParam): HTMLElement {
+    const inp = h('input', { type: 'text', size: 10, value: (p.value ?? []).join(', '), 'data-param': p.name });
+    this.inputs.set(p.name, inp);
+    return h('label', { class: 'ex-param', title: p.description ?? '' }, `${p.symbol ?? p.name} `, inp, p.range ? h('span', { class: 'muted' }, ` [${p.range[0]}, ${p.range[1]}]`) : null);
+  }
+
+  private params(): Record<string, number[]> | string {
+    const c = this.ex.controllers_detail[this.controllerSel.value];
+    const out: Record<string, number[]> = {};
+    for (const p of c.params.filter((x) => x.editable)) {
+      const vals = parseGain(this.inputs.get(p.name)?.value ?? '');
+      const problem = gainProblem(p, vals);
+      if (problem) return problem;
+      out[p.name] = vals as number[];
+    }
+    return out;
+  }
+
+  private async run(): Promise<void> {
+    const params = this.params();
+    if (typeof params === 'string') {
+      this.status.textContent = params;
+      return;
+    }
+    this.runBtn.disabled = true;
+    this.submitBtn.disabled = true;
+    try {
+      const r = await call<{ id: number }>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/runs`, { controller: this.controllerSel.value, params, mode: 'fast' });
+      this.runId = r.id;
+      this.status.textContent = `run ${r.id} running…`;
+      const end = await waitEnded(r.id, (t) => (this.status.textContent = `run ${r.id}: t = ${t.toFixed(2)} s`));
+      clear(this.status, `run ${r.id} ${end.status}${end.cause ? ` (${end.cause})` : ''} `, h('a', { href: `#/run/${r.id}` }, 'open'));
+      this.status.dataset.run = String(r.id);
+      this.submitBtn.disabled = false;
+    } catch (err) {
+      this.status.textContent = errorMessage(err, 'Run');
+    } finally {
+      this.runBtn.disabled = false;
+    }
+  }
+
+  private async submit(): Promise<void> {
+    const answers: Record<string, unknown> = {};
+    for (const [id, get] of this.answers) {
+      const v = get();
+      if (v !== null) answers[id] = v;
+    }
+    const body: Record<string, unknown> = { answers };
+    if (this.task.needs_run) body.run = this.runId;
+    this.submitBtn.disabled = true;
+    try {
+      const s = await call<Submission>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/submissions`, body);
+      this.gradeBox.replaceChildren(gradeView(s.grade, s));
+      toast(s.passed ? 'Submitted: passed' : 'Submitted: not passed', s.passed ? 'ok' : 'info');
+    } catch (err) {
+      this.status.textContent = errorMessage(err, 'Submit');
+      this.submitBtn.disabled = false;
+    }
+  }
+}
+
+export class ExercisesView {
+  readonly el = h('div', { class: 'view exercises', id: 'view-exercises', hidden: true });
+  private seq = 0;
+
+  async show(parts: string[]): Promise<void> {
+    const seq = ++this.seq;
+    try {
+      if (parts[0] === 'class') await this.showClass(seq, parts[1] ?? '-');
+      else if (parts[0]) await this.showExercise(seq, parts[0]);
+      else await this.showList(seq);
+    } catch (err) {
+      if (seq === this.seq) clear(this.el, h('div', { class: 'card error' }, errorMessage(err, 'Exercises')));
+    }
+  }
+
+  private async showList(seq: number): Promise<void> {
+    const { exercises } = await call<{ exercises: ExerciseSummary[] }>('GET', '/api/exercises');
+    if (seq !== this.seq) return;
+    const courses = [...new Set(exercises.map((e) => e.course))];
+    clear(
+      this.el,
+      h('div', { class: 'toolbar card' }, h('strong', null, 'Exercises'), h('span', { class: 'spacer' }), h('a', { href: '#/exercises/class/-', class: 'btn btn-sm', id: 'ex-class-link' }, 'grade table')),
+      courses.map((c) =>
+        h(
+          'section',
+          { class: 'card ex-course' },
+          h('h2', null, c || 'Exercises'),
+          h('ol', { class: 'ex-list' }, exercises.filter((e) => e.course === c).map((e) =>
+            h('li', { 'data-exercise': e.id }, h('a', { href: `#/exercises/${e.id}` }, e.title), h('div', { class: 'muted' }, e.summary), h('div', { class: 'muted' }, `${e.tasks.length} tasks, ${e.max_points} points`, e.deadline ? `, due ${fmtDate(e.deadline)}` : '')),
+          )),
+        ),
+      ),
+    );
+  }
+
+  private async showExercise(seq: number, id: string): Promise<void> {
+    const ex = await call<ExerciseDetail>('GET', `/api/exercises/${enc(id)}`);
+    if (seq !== this.seq) return;
+    const preview = h('div', { class: 'ex-preview' });
+    const previewBtn = h('button', { type: 'button', class: 'btn btn-sm', 'data-action': 'preview' }, 'preview the reference solutions');
+    previewBtn.addEventListener('click', async () => {
+      previewBtn.disabled = true;
+      preview.textContent = 'running the reference solutions and the typical wrong answers…';
+      try {
+        const p = await call<{ ok: boolean; tasks: { task: string; ok: boolean; problems: string[]; reference?: { grade: Grade }; wrong?: { grade: Grade; solution: { why: string } } }[] }>('GET', `/api/exercises/${enc(id)}/preview`);
+        clear(preview, h('div', { class: p.ok ? 'ok' : 'bad' }, p.ok ? 'Every reference solution passes and every wrong answer fails.' : 'The exercise has problems:'),
+          p.tasks.map((t) => h('details', { class: 'card' }, h('summary', null, `task ${t.task}: ${t.ok ? 'ok' : t.problems.join('; ')}`),
+            t.reference ? [h('div', null, 'reference solution'), gradeView(t.reference.grade)] : null,
+            t.wrong ? [h('div', null, `typical wrong answer: ${t.wrong.solution.why}`), gradeView(t.wrong.grade)] : null)));
+      } catch (err) {
+        preview.textContent = errorMessage(err, 'Preview');
+      } finally {
+        previewBtn.disabled = false;
+      }
+    });
+    clear(
+      this.el,
+      h('div', { class: 'toolbar card' }, h('a', { href: '#/exercises', class: 'btn btn-sm' }, '‹ exercises'), h('span', { class: 'spacer' }), previewBtn),
+      h(
+        'article',
+        { class: 'card ex-exercise', 'data-exercise': ex.id },
+        h('h2', null, ex.title),
+        h('div', { class: 'muted' }, ex.course, ex.deadline ? ` — due ${fmtDate(ex.deadline)}` : '', ex.late ? ' (the deadline has passed: submissions are marked late)' : ''),
+        ex.goals.length ? h('ul', { class: 'ex-goals' }, ex.goals.map((g) => h('li', null, g))) : null,
+        markdown(ex.instructions),
+      ),
+      preview,
+      ex.tasks.map((t) => new TaskCard(ex, t).el),
+    );
+  }
+
+  private async showClass(seq: number, cls: string): Promise<void> {
+    const g = await call<ClassGrades>('GET', `/api/classes/${enc(cls)}/grades`);
+    if (seq !== this.seq) return;
+    const columns = g.exercises.flatMap((e) => e.tasks.map((t) => ({ key: `${e.id}/${t.id}`, label: `${e.id} ${t.id}`, max: t.max_points })));
+    const nameIn = h('input', { type: 'search', placeholder: 'student', size: 12, id: 'ex-f-name' });
+    const colSel = h('select', { id: 'ex-f-task' }, h('option', { value: '' }, 'any task'), columns.map((c) => h('option', { value: c.key }, c.label)));
+    const stateSel = h('select', { id: 'ex-f-state' }, ['any', 'passed', 'failed', 'pending', 'none'].map((s) => h('option', { value: s }, s === 'none' ? 'not submitted' : s)));
+    const tableBox = h('div', { class: 'history-table ex-class-table' });
+    const render = () => {
+      const students = filterStudents(g, nameIn.value, colSel.value, stateSel.value as CellState | 'any');
+      const head = h('tr', null, h('th', null, 'student'), columns.map((c) => h('th', { title: c.key }, c.label, h('div', { class: 'muted' }, `${c.max}`))), h('th', null, 'total'));
+      const rows = students.map((s) =>
+        h('tr', { 'data-student': s.name }, h('td', null, s.display_name, h('div', { class: 'muted' }, s.name)),
+          columns.map((c) => {
+            const cell = s.cells[c.key];
+            const st = cellState(cell);
+            return h('td', { class: `cell ${st}`, 'data-cell': c.key },
+              cell ? h('a', { href: cell.run ? `#/run/${cell.run}` : '#', title: cell.late ? 'late' : '' }, measuredText(cell.points), cell.overridden ? '*' : '', cell.late ? ' (late)' : '') : '—',
+              cell ? h('button', { type: 'button', class: 'btn btn-xs', title: 'override the points', onclick: () => void this.override(cell.submission, cell.max_points, cls) }, '✎') : null);
+          }),
+          h('td', { class: 'num' }, measuredText(s.total))));
+      clear(tableBox, students.length ? h('table', null, h('thead', null, head), h('tbody', null, rows)) : h('div', { class: 'empty-state' }, 'No submissions match.'));
+    };
+    for (const el of [nameIn, colSel, stateSel]) el.addEventListener('input', render);
+    clear(
+      this.el,
+      h('div', { class: 'toolbar card' }, h('a', { href: '#/exercises', class: 'btn btn-sm' }, '‹ exercises'), h('strong', null, cls === '-' ? 'All submissions' : `Class ${cls}`),
+        h('label', null, 'student ', nameIn), h('label', null, 'task ', colSel), h('label', null, 'state ', stateSel), h('span', { class: 'spacer' }),
+        h('a', { href: `/api/classes/${enc(cls)}/grades.csv`, class: 'btn btn-sm', download: '', id: 'ex-csv' }, 'export CSV')),
+      tableBox,
+    );
+    render();
+  }
+
+  private async override(submission: number, max: number, cls: string): Promise<void> {
+    const p = prompt(`Points (0–${max}; empty to remove the override)`);
+    if (p === null) return;
+    const comment = p.trim() === '' ? '' : prompt('Why (shown to the student)') ?? '';
+    try {
+      await call('PATCH', `/api/submissions/${submission}`, { points: p.trim() === '' ? null : Number(p), comment });
+      await this.show(['class', cls]);
+    } catch (err) {
+      toast(errorMessage(err, 'Override'), 'error');
+    }
+  }
+}
