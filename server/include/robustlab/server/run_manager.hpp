@@ -61,10 +61,14 @@ class Subscriber {
     pendingBytes.fetch_sub(bytes);
   }
   // The session's side: `bytes` took `took` to write — the client's pace.
+  // The pace is bytes over time, both decayed alike (not an average of per-write rates: a write
+  // that fits the kernel's free space completes at once, and averaging its huge rate made a
+  // 30 KB/s reader look fast — it then lagged by many seconds with no decimation).
+  // Called on the session's strand only.
   void measured(std::size_t bytes, std::chrono::steady_clock::duration took) {
-    const double s = std::max(1e-4, std::chrono::duration<double>(took).count());
-    const double now = static_cast<double>(bytes) / s, old = rate_.load();
-    rate_.store(old == 0 ? now : 0.7 * old + 0.3 * now);
+    bytesDecayed_ = 0.8 * bytesDecayed_ + static_cast<double>(bytes);
+    secondsDecayed_ = 0.8 * secondsDecayed_ + std::max(1e-6, std::chrono::duration<double>(took).count());
+    rate_.store(bytesDecayed_ / secondsDecayed_);
   }
   // The measured pace in bytes per second (0 until a frame was written).
   double bytesPerSecond() const { return rate_.load(); }
@@ -75,6 +79,7 @@ class Subscriber {
 
  private:
   std::atomic<double> rate_{0};
+  double bytesDecayed_ = 0, secondsDecayed_ = 0;
 };
 
 // The streamer's view of one subscriber.
