@@ -15,6 +15,7 @@
 #include "robustlab/db/instance_lock.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/server/api.hpp"
+#include "robustlab/server/exercise_service.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   std::string dbPath = "data/robustlab.db";
   std::string webDir;
   std::string scenarioDir;
+  std::string exerciseDir;
   int idleSeconds = 30;
   std::string hardwarePort;
   std::string armConfig = hw::defaultArmConfigPath();
@@ -44,6 +46,8 @@ int main(int argc, char** argv) {
   app.add_option("--allow-host", opt.allowedHosts,
                  "extra Host name that reaches labd (DNS name, reverse proxy): NAME or NAME:PORT; repeatable");
   app.add_option("--scenarios", scenarioDir, "directory of scenario presets (default: the shipped ones)");
+  app.add_option("--exercises", exerciseDir,
+                 "directory of exercises (default: $ROBUSTLAB_EXERCISES or the shipped ones; 'none': serve none)");
   app.add_option("--threads", opt.threads, "I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--workers", opt.workers, "worker threads (database, exports, reports)")
       ->check(CLI::Range(1, 64))
@@ -94,8 +98,21 @@ int main(int argc, char** argv) {
     server::Limits limits;
     limits.memoryBudget = static_cast<std::size_t>(memoryBudgetMiB) << 20;
     limits.minFreeDisk = static_cast<unsigned long long>(minFreeDiskMiB) << 20;
+    // The exercises, validated now: a file that does not fit stops labd with its error. They
+    // outlive the run manager: a run of a task points to the task's preset.
+    std::unique_ptr<server::ExerciseService> exerciseService;
+    if (exerciseDir != "none") {
+      const std::filesystem::path dir = exerciseDir.empty() ? exercises::defaultExerciseDir() : std::filesystem::path(exerciseDir);
+      if (std::filesystem::is_directory(dir)) {
+        exerciseService = std::make_unique<server::ExerciseService>(lib, dir);
+      } else if (!exerciseDir.empty()) {
+        std::cerr << "labd: --exercises '" << exerciseDir << "' is not a directory\n";
+        return 2;
+      }
+    }
     server::RunManager runs(database, limits);
     server::Api api(lib, runs, database, web, hardware.get());
+    api.services().exercises = exerciseService.get();
     server::HttpServer http(api, runs, opt);
     http.listen();
     std::cout << "RobustLab listening on " << http.url() << std::endl;

@@ -43,6 +43,19 @@ Response getRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response putRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response getRobot(ApiServices& svc, RouteContext& ctx);
 
+// handlers_exercises.cpp
+Response getExercises(ApiServices& svc, RouteContext& ctx);
+Response getExercise(ApiServices& svc, RouteContext& ctx);
+Response postExerciseRun(ApiServices& svc, RouteContext& ctx);
+Response postSubmission(ApiServices& svc, RouteContext& ctx);
+Response listExerciseSubmissions(ApiServices& svc, RouteContext& ctx);
+Response getSubmission(ApiServices& svc, RouteContext& ctx);
+Response patchSubmission(ApiServices& svc, RouteContext& ctx);
+Response postRegrade(ApiServices& svc, RouteContext& ctx);
+Response getExercisePreview(ApiServices& svc, RouteContext& ctx);
+Response getClassGrades(ApiServices& svc, RouteContext& ctx);
+Response getClassGradesCsv(ApiServices& svc, RouteContext& ctx);
+
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);
 

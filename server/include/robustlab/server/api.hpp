@@ -20,6 +20,9 @@
 namespace rl::hw {
 class HardwareBackend;
 }
+namespace rl::server {
+class ExerciseService;
+}
 
 namespace rl::server {
 
@@ -30,6 +33,7 @@ struct ApiServices {
   db::Database& db;
   std::filesystem::path webDir;
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
+  ExerciseService* exercises = nullptr;  // `labd --exercises` (exercise_service.hpp); null: none
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
