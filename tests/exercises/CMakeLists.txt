@@ -11,3 +11,14 @@ foreach(f ${ROBUSTLAB_EXERCISE_FILES})
   set_tests_properties(exercise_check_${id} PROPERTIES TIMEOUT 600 ENVIRONMENT
     "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots;ROBUSTLAB_EXERCISES=${CMAKE_SOURCE_DIR}/exercises")
 endforeach()
+# The exercises through labd over real sockets (attempts, submissions, override, CSV, preview).
+robustlab_test(test_exercises_api SOURCES test_exercises_api.cpp LIBS robustlab_server)
+target_compile_definitions(test_exercises_api PRIVATE LABD_PATH="$<TARGET_FILE:labd>")
+add_dependencies(test_exercises_api labd)
+# Issue 12's flow in Debian's headless Chromium against a real labd: exercise 3 opened,
+# run, submitted and graded on the page; the grade table and its CSV (web/e2e/run-exercises-e2e.mjs).
+if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json AND TARGET labd)
+  add_test(NAME web_e2e_exercises COMMAND ${ROBUSTLAB_NPM} run e2e:exercises WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/web)
+  set_tests_properties(web_e2e_exercises PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 ENVIRONMENT
+    "LABD_BIN=$<TARGET_FILE:labd>;ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots;ROBUSTLAB_EXERCISES=${CMAKE_SOURCE_DIR}/exercises")
+endif()
