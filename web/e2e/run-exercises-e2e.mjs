@@ -20,12 +20,23 @@ async function setGains(task, gains) {
 async function runAndSubmit(page, task, gains, choice) {
   await setGains(task, gains);
   await task.locator(`input[type=radio][value="${choice}"]`).check();
+  const shown = task.locator('.grade[data-submission]');
+  const before = (await shown.count()) ? await shown.first().getAttribute('data-submission') : null;
   await task.locator('[data-action=run]').click();
-  // Wait for the run to end (the status names it and links it), then submit.
+  // Wait for this run to end (the status names it and links it), then submit.
+  await task.locator('[data-action=run]:not([disabled])').waitFor({ timeout: 120000 });
   await task.locator('.ex-status[data-run]').waitFor({ timeout: 120000 });
   const run = Number(await task.locator('.ex-status').getAttribute('data-run'));
   await task.locator('[data-action=submit]:not([disabled])').click();
-  await task.locator(`.grade[data-submission]`).first().waitFor({ timeout: 60000 });
+  // The new grade replaces the one shown before.
+  await page.waitForFunction(
+    ([sel, prev]) => {
+      const g = document.querySelector(sel);
+      return g && g.getAttribute('data-submission') && g.getAttribute('data-submission') !== prev;
+    },
+    ['[data-task="tune"] .grade[data-submission]', before],
+    { timeout: 60000 },
+  );
   return run;
 }
 

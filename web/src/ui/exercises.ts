@@ -210,6 +210,7 @@ class TaskCard {
     }
     this.runBtn.disabled = true;
     this.submitBtn.disabled = true;
+    delete this.status.dataset.run;
     try {
       const r = await call<{ id: number }>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/runs`, { controller: this.controllerSel.value, params, mode: 'fast' });
       this.runId = r.id;
