@@ -70,5 +70,6 @@ void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands); 
 void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands);     // report, metrics
 void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
 void registerTuneCommands(CLI::App& app, Context& ctx, Commands& commands);       // tune
+void registerExerciseCommands(CLI::App& app, Context& ctx, Commands& commands);   // exercises [show|check]
 
 }  // namespace rl::cli

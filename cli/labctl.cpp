@@ -9,6 +9,7 @@
 //   labctl report RUN_ID... --db FILE [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter]
 //   labctl study run FILE [--jobs N] [--db FILE] [--shard i/N] | export | list | submit | status | gather
 //   labctl tune FILE [--jobs N] [--db FILE] [--json]
+//   labctl exercises [--json] | exercises show ID | exercises check ID|--all [--json]
 //
 // Exit codes: 0 success, 2 bad input (unknown names, out-of-range values),
 // 3 a run diverged, 1 anything else.
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   registerReportCommands(app, ctx, commands);
   registerStudyCommands(app, ctx, commands);
   registerTuneCommands(app, ctx, commands);
+  registerExerciseCommands(app, ctx, commands);
 
   try {
     app.parse(argc, argv);

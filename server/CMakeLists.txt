@@ -29,6 +29,7 @@ add_library(robustlab_server
   src/handlers_history.cpp
   src/handlers_hardware.cpp
   src/handlers_static.cpp
+  src/handlers_exercises.cpp
   src/request_policy.cpp
   src/api.cpp
   src/worker_pool.cpp
@@ -54,7 +55,7 @@ add_library(robustlab_server
 add_library(robustlab::server ALIAS robustlab_server)
 add_dependencies(robustlab_server robustlab_build_info)
 target_include_directories(robustlab_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(robustlab_server PUBLIC robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
+target_link_libraries(robustlab_server PUBLIC robustlab_exercises robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
                       Boost::system Threads::Threads PRIVATE PkgConfig::MATIO robustlab_warnings)
 
 add_executable(labd labd.cpp)
