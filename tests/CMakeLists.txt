@@ -33,6 +33,9 @@ robustlab_test(test_lab SOURCES test_run.cpp test_scenarios.cpp test_numbers.cpp
 add_test(NAME labctl_cli COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/cli-test
          -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_cli.cmake)
 set_tests_properties(labctl_cli PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios")
+# Plain user-facing words in the catalogue the CLI, the API and the reports show.
+add_test(NAME labctl_wording COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_wording.cmake)
+set_tests_properties(labctl_wording PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
 robustlab_test(test_alloc SOURCES test_alloc.cpp LIBS robustlab_lab)
 add_subdirectory(hardware)
 add_subdirectory(db)

@@ -43,8 +43,8 @@ std::vector<ParamField<P>> makeTable(const AbsmcDefaults& d, AbsmcSurface surfac
                              .max = 1e5, .tunable = false, .description = "initial switching gain k̂ at reset",
                              .equation = "(3.27)"}),
       scalarParam(&P::D, {.name = "D", .symbol = "D", .unit = "rad/s", .defaultValue = d.D, .min = 0, .max = 10,
-                          .tunable = true, .description = "boundary layer: sign(s) → s/(|s| + D); 0 = exact sign",
-                          .equation = "(3.42), SPEC 3"}),
+                          .tunable = true, .description = "boundary layer: sign(s) → s/(|s| + D); 0 = the exact sign",
+                          .equation = "(3.42)"}),
   };
   if (nonlinear)
     t.push_back(scalarParam(&P::a, {.name = "a", .symbol = "a", .unit = "1/rad", .defaultValue = 100, .min = 0,

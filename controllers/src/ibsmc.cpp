@@ -34,8 +34,8 @@ const std::vector<ParamField<IbsmcParams>>& table() {
                                    .description = "proportional reaching gain of u = … − W s", .equation = "(2.21)"}),
       scalarParam(&IbsmcParams::D, {.name = "D", .symbol = "D", .unit = "N·m", .defaultValue = 0, .min = 0, .max = 1e3,
                                     .tunable = true,
-                                    .description = "boundary layer: sign(s) → s/(|s| + D); 0 = exact sign",
-                                    .equation = "SPEC 3"}),
+                                    .description = "boundary layer: sign(s) → s/(|s| + D); 0 = the exact sign",
+                                    .equation = "not in the thesis"}),
   };
   return t;
 }
@@ -43,7 +43,7 @@ const std::vector<ParamField<IbsmcParams>>& table() {
 
 const ControllerInfo& Ibsmc::describe() {
   static const ControllerInfo info{
-      "ibsmc", "Integral backstepping sliding mode control", "(2.5)–(2.30), (2.17) corrected per SPEC 3",
+      "ibsmc", "Integral backstepping sliding mode control", "(2.5)–(2.30), with the last bracket of (2.17) read as (q̈d − c2 z2 − c1 ż1)",
       "τ = ∫u,  u = η − σ1 ż1 − σ2 ż2 − k∘sign(s) − W s,  s = σ1 z1 + σ2 z2 + z3,  η = dα2/dt", specsOf(table())};
   return info;
 }

@@ -43,7 +43,7 @@ const std::vector<ParamField<P>>& table() {
                                        "1 = hold v = ∫ξ at the value the saturated force realises; 0 = plain (A.49)",
                                        "(A.49), (A.52)")),
       scalarParam(&P::D, spec("D", "D", "rad/s²", 0, 0, 100, false,
-                              "boundary layer: sign(s) → s/(|s| + D); 0 = exact sign", "SPEC 3")),
+                              "boundary layer: sign(s) → s/(|s| + D); 0 = the exact sign", "not in the thesis")),
       scalarParam(&P::kRho, spec("k_rho", "k_ρ", "", 5, 0, 1e3, false,
                                  "swing-up gain on the energy deficit ρ − ρ_t", "swing-up (deviation)")),
       scalarParam(&P::aMax, spec("a_max", "a_max", "m/s²", 10, 0, 1e3, true, "swing-up cart acceleration limit",

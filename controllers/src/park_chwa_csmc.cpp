@@ -34,7 +34,7 @@ const std::vector<ParamField<P>>& table() {
                                .description = "regularisation: |λ_u g_x + g_θ| is held ≥ ε_D near θ ≈ ±88°",
                                .equation = "(A.54)"}),
       scalarParam(&P::Db, {.name = "D", .symbol = "D", .unit = "rad/s", .defaultValue = 0, .min = 0, .max = 10,
-                           .description = "boundary layer: sign(s) → s/(|s| + D); 0 = exact sign", .equation = "SPEC 3"}),
+                           .description = "boundary layer: sign(s) → s/(|s| + D); 0 = the exact sign", .equation = "not in the thesis"}),
   };
   return t;
 }

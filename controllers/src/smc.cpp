@@ -17,8 +17,8 @@ const std::vector<ParamField<SmcParams>>& table() {
                                  .equation = "(2.34)"}),
       scalarParam(&SmcParams::D, {.name = "D", .symbol = "D", .unit = "rad/s", .defaultValue = 0, .min = 0, .max = 10,
                                   .tunable = true,
-                                  .description = "boundary layer: sign(s) → s/(|s| + D); 0 = exact sign",
-                                  .equation = "SPEC 3"}),
+                                  .description = "boundary layer: sign(s) → s/(|s| + D); 0 = the exact sign",
+                                  .equation = "not in the thesis"}),
   };
   return t;
 }

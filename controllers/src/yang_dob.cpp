@@ -30,7 +30,8 @@ const std::vector<ParamField<YangDobParams>>& table() {
       jointParam(&P::lambda, spec("lambda", "λ", "s", 0.02, 0, 10, true,
                                   "time constant of the observer filter Q(s) = 1/(1 + λs)²", "(A.59)")),
       jointParam(&P::wbar, spec("wbar", "w̄", "N·m", 150, 0, 1e5, false,
-                                "saturation of the disturbance estimate ŵ (not given in the thesis; see the header)",
+                                "saturation of the disturbance estimate ŵ (not given in the thesis: chosen to cover the arm's lumped "
+                                "disturbance of gravity, inertia and friction on the Chapter 2 trajectory)",
                                 "(A.59)")),
       jointParam(&P::mo, spec("mo", "m_o", "kg·m²", 1, 0, 1e4, false, "nominal inertia of the local model m_o ṙ = u + w",
                               "(A.59)")),

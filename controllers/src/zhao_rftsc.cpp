@@ -33,7 +33,7 @@ const std::vector<ParamField<P>>& table() {
       scalarParam(&P::eps_x, {.name = "eps_x", .symbol = "ε_x", .unit = "rad", .defaultValue = 1e-3, .min = 0,
                               .max = 1, .minExclusive = true, .tunable = true,
                               .description = "regularisation of φ̇ for p < 1: |x1|^(p−1) → (|x1| + ε_x)^(p−1)",
-                              .equation = "SPEC 3"}),
+                              .equation = "not in the thesis"}),
   };
   return t;
 }
@@ -41,7 +41,7 @@ const std::vector<ParamField<P>>& table() {
 
 const ControllerInfo& ZhaoRftsc::describe() {
   static const ControllerInfo info{
-      "zhao_rftsc", "Robust finite-time control of Zhao et al. (RFTSC)", "(A.76), SPEC 3",
+      "zhao_rftsc", "Robust finite-time control of Zhao et al. (RFTSC)", "(A.76), corrected for tracking",
       "τ = C0 q̇ + G0 + M0(q̈d + φ̇ − x1 − k2 z) − M0⁻¹z/‖M0⁻¹z‖ (b0 + b1‖q‖ + b2‖q̇‖²),  z = x2 + k1 sig(x1)^p",
       specsOf(table())};
   return info;

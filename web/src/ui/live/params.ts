@@ -5,7 +5,6 @@
 // (keyboard steps are merged), a box on Enter or when it loses focus.
 import { formatPerJoint, parsePerJoint } from '../../lib/perjoint';
 import { FormState, parseField } from '../../lib/formstate';
-import { plainWords } from '../../lib/plain';
 import { buildForm, fromSlider, isLocked, toSlider, type FieldModel, type ParamValues } from '../../lib/schema';
 import type { ParamSpec } from '../../lib/types';
 import { clear, debounce, h } from '../dom';
@@ -224,7 +223,7 @@ export class ParamsForm {
       rows.push(h('div', { class: 'param-row all' }, h('span', { class: 'joint' }, 'all'), all));
     }
     this.boxes.set(f.name, boxes);
-    const eq = plainWords(f.equation);
+    const eq = f.equation ?? '';
     const el = h(
       'div',
       { class: `param${f.tunable ? '' : ' not-tunable'}`, 'data-field': f.name },
@@ -239,7 +238,7 @@ export class ParamsForm {
         f.tunable ? h('span', { class: 'tun', title: 'Can be changed while a run goes on' }, 'live') : h('span', { class: 'lock', title: 'Cannot change during a run' }, 'fixed during run'),
       ),
       rows,
-      f.description ? h('p', { class: 'desc' }, plainWords(f.description)) : null,
+      f.description ? h('p', { class: 'desc' }, f.description) : null,
       msg,
     );
     this.lockables.push({ field: f, els: lockEls });

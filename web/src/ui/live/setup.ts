@@ -1,7 +1,6 @@
 // The run set-up: scenario (its description folded away), controller, and the run options
 // (backend, mode, speed, duration, seed, ideal plant). Gains live in ParamsForm.
 import { fmtNum } from '../../lib/format';
-import { plainWords } from '../../lib/plain';
 import { parseNumber } from '../../lib/perjoint';
 import type { RunDetail, Scenario } from '../../lib/types';
 import type { StartBody } from '../../lib/runagain';
@@ -129,12 +128,12 @@ export class RunOptions {
 
 /** The scenario's facts, folded away under its title so the gains come first. */
 export function scenarioInfo(s: Scenario): HTMLElement {
-  const claims = s.claims?.length ? h('ul', { class: 'claims' }, s.claims.map((c) => h('li', null, plainWords(c)))) : null;
+  const claims = s.claims?.length ? h('ul', { class: 'claims' }, s.claims.map((c) => h('li', null, c))) : null;
   return h(
     'details',
     { class: 'scenario-details' },
     h('summary', null, 'About this experiment'),
-    h('p', { class: 'desc' }, plainWords(s.description)),
+    h('p', { class: 'desc' }, s.description),
     h(
       'dl',
       { class: 'kv' },
@@ -143,7 +142,7 @@ export function scenarioInfo(s: Scenario): HTMLElement {
       s.nominal ? h('dt', null, 'nominal') : null,
       s.nominal ? h('dd', null, plantText(s.nominal), " (controllers' model)") : null,
       h('dt', null, 'reference'),
-      h('dd', null, plainWords(s.reference_text) || summaryText(s.reference), ` · ${s.task}`),
+      h('dd', null, s.reference_text || summaryText(s.reference), ` · ${s.task}`),
       s.initial ? h('dt', null, 'initial') : null,
       s.initial ? h('dd', null, summaryText(s.initial)) : null,
       h('dt', null, 'sensing'),
@@ -151,7 +150,7 @@ export function scenarioInfo(s: Scenario): HTMLElement {
       h('dt', null, 'timing'),
       h('dd', null, `duration ${fmtNum(s.duration)} s · Ts ${fmtNum(s.Ts * 1000)} ms (${fmtNum(1 / s.Ts)} Hz) · dt ${fmtNum(s.dt * 1000)} ms`),
       h('dt', null, 'thesis'),
-      h('dd', null, plainWords(s.thesis)),
+      h('dd', null, s.thesis),
     ),
     claims ? h('details', null, h('summary', null, `what the thesis shows (${s.claims.length})`), claims) : null,
   );
