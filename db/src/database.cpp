@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <map>
 
 namespace rl::db {
 
@@ -34,7 +35,7 @@ sqlite3* openConnection(const std::filesystem::path& path) {
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
-    "rows, channels, joints, conditions, backend";
+    "rows, channels, joints, conditions, backend, ideal, variant";
 
 RunRecord readSummary(Stmt& s) {
   RunRecord r;
@@ -57,6 +58,8 @@ RunRecord readSummary(Stmt& s) {
   r.joints = json::parse(s.text(16), nullptr, false);
   r.conditions = json::parse(s.text(17), nullptr, false);
   r.backend = s.text(18);
+  r.ideal = s.i64(19) != 0;
+  r.variant = s.text(20);
   return r;
 }
 
@@ -119,11 +122,11 @@ long long Database::createRun(const RunRecord& r) {
   Transaction tx(writer_);
   Stmt s(writer_,
          "INSERT INTO runs (scenario, controller, status, mode, speed, seed, duration, ts, created_at, channels, joints, "
-         "conditions, backend) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
+         "conditions, backend, ideal, variant) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.scenario).bind(2, r.controller).bind(3, std::string("running")).bind(4, r.mode).bind(5, r.speed);
   s.bind(6, static_cast<long long>(r.seed)).bind(7, r.duration).bind(8, r.Ts).bind(9, r.createdAt);
   s.bind(10, r.channels.dump()).bind(11, r.joints.dump()).bind(12, r.conditions.dump());
-  s.bind(13, r.backend);
+  s.bind(13, r.backend).bind(14, static_cast<long long>(r.ideal)).bind(15, r.variant);
   s.run();
   const long long id = sqlite3_last_insert_rowid(writer_);
   Stmt p(writer_, "INSERT INTO params (run_id, name, value) VALUES (?,?,?)");
@@ -157,16 +160,23 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
     }
   }
   if (r.metrics.is_array()) {
-    Stmt s(writer_, "INSERT INTO metrics (run_id, joint, joint_name, metric, value, reason) VALUES (?,?,?,?,?,?)");
+    Stmt s(writer_,
+           "INSERT INTO metrics (run_id, joint, joint_name, metric, value, reason, space, unit, effort_unit, space_index) "
+           "VALUES (?,?,?,?,?,?,?,?,?,?)");
     long long joint = 0;
+    std::map<std::string, long long> inSpace;  // index of the entry within its space
     for (const auto& j : r.metrics) {
       const json& values = j.at("metrics");
       const json reasons = j.value("reasons", json::object());
+      const std::string space = j.value("space", std::string("joint"));
+      const long long index = inSpace[space]++;
       for (const auto& [name, v] : values.items()) {
         s.bind(1, r.id).bind(2, joint).bind(3, j.value("name", std::string())).bind(4, name);
         if (v.is_number()) s.bind(5, v.get<double>());
         else s.bindNull(5);
         s.bind(6, reasons.value(name, std::string()));
+        s.bind(7, space).bind(8, j.value("unit", std::string())).bind(9, j.value("effort_unit", std::string()));
+        s.bind(10, index);
         s.run();
       }
       ++joint;
@@ -225,14 +235,21 @@ std::optional<RunRecord> Database::getRun(long long id, bool details) {
                           {"new", json::parse(s.text(3), nullptr, false)}});
   }
   {
-    Stmt s(reader_, "SELECT joint, joint_name, metric, value, reason FROM metrics WHERE run_id=? ORDER BY joint, rowid");
+    Stmt s(reader_,
+           "SELECT joint, joint_name, metric, value, reason, space, unit, effort_unit FROM metrics WHERE run_id=? "
+           "ORDER BY joint, rowid");
     s.bind(1, id);
     json out = json::array();
     long long current = -1;
     while (s.step()) {
       if (s.i64(0) != current) {
         current = s.i64(0);
-        out.push_back({{"name", s.text(1)}, {"metrics", json::object()}, {"reasons", json::object()}});
+        out.push_back({{"name", s.text(1)},
+                       {"space", s.text(5)},
+                       {"unit", s.text(6)},
+                       {"effort_unit", s.text(7)},
+                       {"metrics", json::object()},
+                       {"reasons", json::object()}});
       }
       json& j = out.back();
       const std::string metric = s.text(2);

@@ -119,11 +119,17 @@ std::vector<long long> historyIds(Database& db, const HistoryQuery& q, long long
   if (q.sort == "id" || q.sort == "created_at" || q.sort.empty()) order.text = " ORDER BY r.id" + dir;
   else if (q.sort == "duration") order.text = " ORDER BY r.duration" + dir + ", r.id DESC";
   else {
-    // a metric: the joint's |value|, or the largest over the joints; runs without it last
-    std::string key = "(SELECT max(abs(m.value)) FROM metrics m WHERE m.run_id = r.id AND m.metric = ?";
+    // a metric: the entry's |value|, or the largest over the space's entries (of one unit
+    // when asked); runs without it last
+    std::string key = "(SELECT max(abs(m.value)) FROM metrics m WHERE m.run_id = r.id AND m.metric = ? AND m.space = ?";
     order.args.emplace_back(q.sort);
+    order.args.emplace_back(q.space);
+    if (!q.unit.empty()) {
+      key += " AND m.unit = ?";
+      order.args.emplace_back(q.unit);
+    }
     if (q.joint >= 0) {
-      key += " AND m.joint = ?";
+      key += " AND m.space_index = ?";
       order.args.emplace_back(static_cast<long long>(q.joint));
     }
     key += ")";

@@ -126,6 +126,28 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // How a run was asked for, so that "Run again" repeats it: on the nominal model
+    // (ideal) or not, and the preset entry (variant) its gains came from.
+    Migration{"0005-run-ideal-variant", R"sql(
+ALTER TABLE runs ADD COLUMN ideal INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE runs ADD COLUMN variant TEXT NOT NULL DEFAULT '';
+)sql"},
+    // Each metric entry's space (joint | task), units and index within its space, so that
+    // stored runs keep them and the history never compares rad with m or N·m with N.
+    // Runs stored before: the entries past the run's joints are task axes (m, N); a joint
+    // named y (the cart) is in m and N, the others in rad and N·m (lab::runJson's rule).
+    Migration{"0006-metric-units", R"sql(
+ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT 'joint';
+ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN space_index INTEGER NOT NULL DEFAULT 0;
+UPDATE metrics SET space = 'task', unit = 'm', effort_unit = 'N',
+  space_index = joint - (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id)
+  WHERE joint >= (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id);
+UPDATE metrics SET unit = CASE WHEN joint_name = 'y' THEN 'm' ELSE 'rad' END,
+  effort_unit = CASE WHEN joint_name = 'y' THEN 'N' ELSE 'N·m' END, space_index = joint
+  WHERE space = 'joint';
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

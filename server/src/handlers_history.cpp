@@ -38,6 +38,18 @@ json metricColumns(const json& metrics) {
   return out;
 }
 
+// What each entry of the metric columns is: [{name, space, unit, effort_unit}].
+json metricEntries(const json& metrics) {
+  json out = json::array();
+  if (!metrics.is_array()) return out;
+  for (const auto& m : metrics)
+    out.push_back({{"name", m.value("name", std::string())},
+                   {"space", m.value("space", std::string("joint"))},
+                   {"unit", m.value("unit", std::string())},
+                   {"effort_unit", m.value("effort_unit", std::string())}});
+  return out;
+}
+
 }  // namespace
 
 Response getHistory(ApiServices& svc, RouteContext& ctx) {
@@ -66,6 +78,16 @@ Response getHistory(ApiServices& svc, RouteContext& ctx) {
   } else {
     q.ascending = q.sort != "id" && q.sort != "duration";  // metrics: best (smallest) first
   }
+  if (const std::string sp = get("space"); !sp.empty()) {
+    if (sp != "joint" && sp != "task")
+      throw ApiError(400, "bad_request", "space '" + sp + "' is not allowed; allowed: joint, task", {"joint", "task"});
+    q.space = sp;
+  }
+  if (const std::string u = get("unit"); !u.empty()) {
+    if (u.size() > 16 || u.find_first_of("'\"\\<>&") != std::string::npos)
+      throw ApiError(400, "bad_request", "unit '" + u + "' is not a unit (for example rad or m)");
+    q.unit = u;
+  }
   if (const std::string j = get("joint"); !j.empty() && j != "all") q.joint = static_cast<int>(intParam(ctx.query, "joint", 1, 1, 64)) - 1;
   q.limit = static_cast<int>(intParam(ctx.query, "limit", 50, 1, 500));
   q.offset = static_cast<int>(intParam(ctx.query, "offset", 0, 0, 1'000'000'000));
@@ -88,6 +110,7 @@ Response getHistory(ApiServices& svc, RouteContext& ctx) {
     json row = summaryJson(*rec);
     row["params"] = rec->params;
     row["metrics"] = metricColumns(rec->metrics);
+    row["entries"] = metricEntries(rec->metrics);
     row["joints"] = rec->joints;
     const auto& a = notes.at(id);
     row["tags"] = a.tags;

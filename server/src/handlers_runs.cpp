@@ -40,6 +40,7 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     opt.idealPlant = body["ideal"].get<bool>();
   }
   db::RunRecord meta;
+  meta.ideal = opt.idealPlant;
   meta.mode = "realtime";
   if (body.contains("mode")) {
     const std::vector<std::string> modes = {"realtime", "fast"};

@@ -56,6 +56,8 @@ sim::PlantStepResult BorrowedPlant::step(sim::CVecRef tau) noexcept {
 json summaryJson(const db::RunRecord& r) {
   return {{"id", r.id},
           {"backend", r.backend},
+          {"ideal", r.ideal},
+          {"variant", r.variant},
           {"scenario", r.scenario},
           {"controller", r.controller},
           {"status", r.status},
@@ -161,6 +163,7 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
   meta.duration = experiment.duration;
   meta.seed = experiment.seed;
   meta.controller = experiment.controllerId;
+  meta.variant = experiment.variant;
   meta.createdAt = db::isoNow();
   meta.channels = channelsJson(channels);
   meta.joints = experiment.scenario ? json(experiment.scenario->jointNames) : json(experiment.plant->jointNames());

@@ -100,3 +100,61 @@ TEST(LabdHistory, TagsNotesSortAndSearch) {
   EXPECT_EQ(again["tags"], json({"tuned", "week 3"}));
   EXPECT_EQ(again["notes"], "k too low");
 }
+
+// A task-space run as the dashboard reads it back: the variant and the ideal flag it was
+// started with (so that "Run again" repeats it), its axes' metrics in m and N next to the
+// joints' in rad and N·m — live and after storage, and after a restart — and history rows
+// that say what each metric entry is measured in.
+TEST(LabdHistory, TaskSpaceRunKeepsVariantIdealAndUnits) {
+  const auto db = tempDb("task");
+  long long id = 0;
+  auto check = [&](const json& d) {
+    EXPECT_EQ(d["variant"], "constant_c2");
+    EXPECT_EQ(d["ideal"], true);
+    EXPECT_EQ(d["params"]["variable_c2"], json({0.0}));
+    ASSERT_TRUE(d["metrics"].is_array()) << d.dump();
+    ASSERT_EQ(d["metrics"].size(), 6u) << d["metrics"].dump();
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(d["metrics"][i]["space"], "joint");
+      EXPECT_EQ(d["metrics"][i]["unit"], "rad");
+      EXPECT_EQ(d["metrics"][i]["effort_unit"], "N·m");
+    }
+    const std::vector<std::string> axes = {"x", "y", "z"};
+    for (int i = 3; i < 6; ++i) {
+      EXPECT_EQ(d["metrics"][i]["name"], axes[i - 3]);
+      EXPECT_EQ(d["metrics"][i]["space"], "task");
+      EXPECT_EQ(d["metrics"][i]["unit"], "m");
+      EXPECT_EQ(d["metrics"][i]["effort_unit"], "N");
+      EXPECT_TRUE(d["metrics"][i]["metrics"]["rmse"].is_number()) << d["metrics"][i].dump();
+    }
+  };
+  {
+    Labd d(db);
+    const auto p = d.port();
+    const json body = {{"scenario", "ch3-impedance"}, {"variant", "constant_c2"}, {"ideal", true}, {"mode", "fast"}, {"duration", 0.05}};
+    const auto r = post(p, "/api/runs", body);
+    ASSERT_EQ(r.status, 201) << r.body;
+    id = r.j()["id"].get<long long>();
+    EXPECT_EQ(get(p, "/api/runs/" + std::to_string(id)).j()["variant"], "constant_c2");
+    json detail;
+    for (int i = 0; i < 3000; ++i) {
+      detail = get(p, "/api/runs/" + std::to_string(id)).j();
+      if (detail.value("stored", false)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(detail.value("stored", false)) << detail.dump();
+    check(detail);
+    const json h = get(p, "/api/history?scenario=ch3-impedance&sort=u_max&space=task&unit=m").j();
+    ASSERT_EQ(h["runs"].size(), 1u) << h.dump();
+    const json& row = h["runs"][0];
+    EXPECT_EQ(row["variant"], "constant_c2");
+    EXPECT_EQ(row["ideal"], true);
+    ASSERT_EQ(row["entries"].size(), 6u);
+    EXPECT_EQ(row["entries"][5], json({{"name", "z"}, {"space", "task"}, {"unit", "m"}, {"effort_unit", "N"}}));
+    EXPECT_EQ(row["entries"][0]["unit"], "rad");
+    EXPECT_EQ(row["metrics"]["u_max"].size(), 6u);
+    EXPECT_EQ(get(p, "/api/history?space=cartesian").j()["error"], "bad_request");
+  }
+  Labd d(db);
+  check(get(d.port(), "/api/runs/" + std::to_string(id)).j());
+}

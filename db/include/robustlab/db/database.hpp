@@ -4,7 +4,8 @@
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
 //   events  — gain changes applied during the run (t, name, old, new)
-//   metrics — per joint and metric: value or the reason it is undefined
+//   metrics — per joint (then task axis) and metric: value or the reason it is
+//             undefined, with the entry's space (joint | task) and units
 //   series  — the samples, per channel in chunks of raw little-endian float64
 //
 // A run row is inserted with status "running" when the run starts; the rest is
@@ -37,6 +38,8 @@ struct RunRecord {
   long long id = 0;
   std::string scenario, controller, status = "running", mode = "realtime";
   std::string backend = "sim";                 // "sim" or "hardware"
+  bool ideal = false;                          // ran on the nominal model (RunOptions::idealPlant)
+  std::string variant;                         // the preset entry its gains came from ("" if none)
   double speed = 1, duration = 0, Ts = 0;
   std::uint64_t seed = 0;
   std::string createdAt, endedAt;  // ISO 8601 UTC; endedAt empty while running
@@ -49,7 +52,7 @@ struct RunRecord {
   nlohmann::json conditions = nlohmann::json::array();  // of the starting gains
   nlohmann::json params = nlohmann::json::object();     // starting gains {name: [values]}
   nlohmann::json events = nlohmann::json::array();      // [{t, name, old, new}]
-  nlohmann::json metrics;                               // [{name, metrics, reasons}] or null
+  nlohmann::json metrics;  // [{name, space, unit, effort_unit, metrics, reasons}] or null
 };
 
 struct RunFilter {

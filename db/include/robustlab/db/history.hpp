@@ -31,7 +31,11 @@ struct HistoryQuery {
   std::vector<std::string> words;
   // "id" (newest first by default), "duration", or a metric name ("rmse", ...).
   std::string sort = "id";
-  // For metrics: the joint (0-based), or -1 for the largest |value| over the joints.
+  // For metrics: the entries of one space ("joint" or "task") only, and of one unit
+  // when `unit` is set ("rad", "m"): the largest |value| over them, or with `joint`
+  // ≥ 0 the entry of that index (0-based) within the space. Never mixes spaces.
+  std::string space = "joint";
+  std::string unit;
   int joint = -1;
   bool ascending = false;
   int limit = 50;
