@@ -203,4 +203,30 @@ TEST(ScenarioReference, ImpedancePresetListsBothC2Variants) {
   EXPECT_NE(errorOf(j).find("listed twice"), std::string::npos);
 }
 
+// The dashboard draws the walls from the scenario summary: they are the walls the
+// plant is built with, taken from the preset (its "impedance" resolved, or its list).
+TEST(ScenarioSummary, WallsComeFromThePreset) {
+  const lab::ScenarioLibrary lib;
+  const auto walls = lab::scenarioSummary(lib.get("ch3-impedance")).at("walls");
+  ASSERT_EQ(walls.size(), 2u);
+  EXPECT_EQ(walls[0].at("normal"), nlohmann::json({0.0, 0.0, 1.0}));
+  EXPECT_DOUBLE_EQ(walls[0].at("point")[2].get<double>(), 0.33);
+  EXPECT_DOUBLE_EQ(walls[0].at("stiffness").get<double>(), 10000.0);
+  EXPECT_EQ(walls[1].at("normal"), nlohmann::json({-1.0, 0.0, 0.0}));
+  EXPECT_DOUBLE_EQ(walls[1].at("point")[0].get<double>(), 0.15);
+  EXPECT_DOUBLE_EQ(walls[1].at("stiffness").get<double>(), 2000.0);
+  EXPECT_FALSE(walls[0].at("name").get<std::string>().empty());
+  EXPECT_EQ(lab::scenarioSummary(lib.get("ch2-regulation")).at("walls"), nlohmann::json::array());
+
+  // a preset with its own wall: the summary shows that one, with the normal made unit
+  auto j = lib.get("ch3-impedance").raw;
+  j["plant"]["walls"] = nlohmann::json::array({{{"normal", {0, 0, 2}}, {"point", {0, 0, 0.25}}, {"stiffness", 5000}, {"name", "floor"}}});
+  const auto own = lab::scenarioSummary(lab::parseScenario(j)).at("walls");
+  ASSERT_EQ(own.size(), 1u);
+  EXPECT_EQ(own[0].at("name"), "floor");
+  EXPECT_EQ(own[0].at("normal"), nlohmann::json({0.0, 0.0, 1.0}));
+  EXPECT_DOUBLE_EQ(own[0].at("point")[2].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(own[0].at("stiffness").get<double>(), 5000.0);
+}
+
 }  // namespace

@@ -25,7 +25,9 @@ std::shared_ptr<const sim::UrdfModel> urdfModel(const json& j, const std::string
   return m;
 }
 
-std::vector<sim::ContactWall> walls(const json& p, const std::string& where) {
+}  // namespace
+
+std::vector<sim::ContactWall> contactWalls(const json& p, const std::string& where) {
   if (!p.contains("walls")) return {};
   const json& w = p.at("walls");
   if (w.is_string()) {
@@ -49,7 +51,15 @@ std::vector<sim::ContactWall> walls(const json& p, const std::string& where) {
   return out;
 }
 
-}  // namespace
+json wallsJson(const std::vector<sim::ContactWall>& walls) {
+  json out = json::array();
+  for (const auto& w : walls)
+    out.push_back({{"name", w.name},
+                   {"normal", {w.normal.x(), w.normal.y(), w.normal.z()}},
+                   {"point", {w.point.x(), w.point.y(), w.point.z()}},
+                   {"stiffness", w.stiffness}});
+  return out;
+}
 
 PlantBuild buildContactPlant(const Scenario& s, bool ideal, bool bullet) {
   const json& p = s.raw.at("plant");
@@ -75,7 +85,7 @@ PlantBuild buildContactPlant(const Scenario& s, bool ideal, bool bullet) {
     for (Eigen::Index i = 0; i < cfg.torqueLimit.size(); ++i)
       if (!(cfg.torqueLimit[i] >= 0)) throw ScenarioError(where + ".torque_limit: values must be ≥ 0");
   }
-  cfg.walls = walls(p, where);
+  cfg.walls = contactWalls(p, where);
   cfg.toolRadius = numberOr(p, "tool_radius", cfg.toolRadius, where);
   cfg.wallDamping = numberOr(p, "wall_damping", cfg.wallDamping, where);
   if (s.raw.contains("bounds")) cfg.stateBound = numberOr(s.raw.at("bounds"), "state", 1e6, "scenario.bounds");

@@ -1,6 +1,7 @@
 #include "robustlab/lab/scenario.hpp"
 
 #include "robustlab/controllers/registry.hpp"
+#include "robustlab/lab/contact_plants.hpp"
 #include "robustlab/lab/json_util.hpp"
 #include "robustlab/lab/numbers.hpp"
 #include "robustlab/sim/model.hpp"
@@ -250,6 +251,14 @@ json scenarioSummary(const Scenario& s) {
   for (const auto& c : s.controllers)
     cs.push_back({{"id", c.id}, {"variant", c.variant}, {"label", c.label}, {"params", c.params}});
   const json& plant = s.raw.at("plant");
+  // The contact walls as the plant is built with them (a preset's "impedance" resolved), in
+  // the world frame of the task-space channels: the dashboard draws them from here.
+  json walls = json::array();
+  try {
+    walls = wallsJson(contactWalls(plant, "scenario '" + s.id + "'.plant"));
+  } catch (const ScenarioError&) {
+    // reported when a run is built
+  }
   return {{"id", s.id},
           {"title", s.title},
           {"thesis", s.thesis},
@@ -268,6 +277,7 @@ json scenarioSummary(const Scenario& s) {
           {"task", s.metrics.task == TaskKind::step ? "step" : "tracking"},
           {"reference_space", s.referenceSpace == ctrl::ReferenceSpace::task ? "task" : "joint"},
           {"axes", s.axisNames},
+          {"walls", walls},
           {"controllers", cs},
           {"claims", s.claims}};
 }

@@ -9,8 +9,19 @@
 #pragma once
 
 #include "robustlab/lab/plants.hpp"
+#include "robustlab/sim/contact.hpp"
+
+#include <nlohmann/json.hpp>
 
 namespace rl::lab {
+
+// The walls a scenario's "plant" object declares ("impedance" or a list; none
+// without "walls"), as the plant is built with them. Throws ScenarioError.
+std::vector<sim::ContactWall> contactWalls(const nlohmann::json& plant, const std::string& where);
+
+// The walls as the scenario summary shows them:
+// [{name, normal: [x, y, z], point: [x, y, z] (m), stiffness (N/m)}].
+nlohmann::json wallsJson(const std::vector<sim::ContactWall>& walls);
 
 PlantBuild buildContactPlant(const Scenario& s, bool idealPlant, bool bullet);
 
