@@ -352,6 +352,48 @@ try {
     assert(JSON.stringify(a.params) === JSON.stringify(b.params), 'run again changed the gains');
   });
 
+  await step('task space (ch3-impedance, constant c2): x vs x_d, e_x and the contact force per axis; the (x, z) path with both walls; metrics in m and N; "Run again" keeps the preset entry and the nominal model', async () => {
+    await pick(page, 'ch3-impedance', 'constant_c2');
+    await page.check('#mode-fast');
+    await page.fill('#duration', '1');
+    await page.check('#ideal');
+    const before = await runId(page);
+    await page.click('#start');
+    await page.waitForSelector('dialog[open], #runbar .badge[data-status="running"], #runbar .badge[data-status="completed"]');
+    if (await page.locator('dialog[open] [data-action="confirm"]').count()) await page.click('dialog[open] [data-action="confirm"]');
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, before);
+    const first = await runId(page);
+    await waitStatus(page, 'completed', 60000);
+    for (const id of ['task-x1', 'task-ex1', 'task-f1', 'task-x3', 'task-ex3', 'task-f3']) assert(await page.locator(`[data-plot="${id}"]`).count(), `no plot ${id} on a task-space run`);
+    const unit = await page.textContent('[data-plot="task-f3"] .plot-title');
+    assert(/\[N\]/.test(unit ?? ''), `the contact force plot is not in N: ${unit}`);
+    await page.waitForFunction(() => {
+      const p = document.querySelector('[data-plot="task-path"]');
+      return p && Number(p.dataset.points) > 10 && Number(p.dataset.refPoints) > 10 && p.dataset.guides === '2';
+    });
+    const legend = await page.textContent('[data-plot="task-path"] .xy-legend');
+    assert(/10,000 N\/m/.test(legend ?? '') && /2,000 N\/m/.test(legend ?? ''), `the path does not name both walls: ${legend}`);
+    await page.waitForSelector('#metrics th[data-space="task"][data-entry="z"]');
+    assert(await page.locator('#metrics td[data-space="task"][data-unit="N"]').count(), 'no task-axis metric in N (contact force)');
+    assert(await page.locator('#metrics td[data-space="joint"][data-unit="N·m"]').count(), 'no joint metric in N·m');
+    await page.click('#run-again');
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, first);
+    const again = await runId(page);
+    await waitStatus(page, 'completed', 60000);
+    const [a, b] = [await getRun(first), await getRun(again)];
+    for (const k of ['scenario', 'controller', 'variant', 'ideal', 'duration', 'mode', 'seed']) assert(JSON.stringify(a[k]) === JSON.stringify(b[k]), `run again changed ${k}: ${a[k]} → ${b[k]}`);
+    assert(a.variant === 'constant_c2' && a.ideal === true, `the run was stored as ${a.variant}, ideal ${a.ideal}`);
+    assert(JSON.stringify(a.params) === JSON.stringify(b.params), 'run again changed the gains');
+    // reopened from history, the set-up shows the preset entry and the nominal model it ran with
+    await page.selectOption('#controller', 'variable_c2');
+    await page.uncheck('#ideal');
+    await page.click('a.tab[data-tab="history"]');
+    await page.click(`button[data-open="${first}"]`);
+    await page.waitForSelector(`.run-title[data-run-id="${first}"]`);
+    await page.waitForFunction(() => document.querySelector('#controller')?.value === 'constant_c2' && document.querySelector('#ideal')?.checked);
+    await page.uncheck('#ideal');
+  });
+
   await step('an API error is shown in plain words (duration out of range)', async () => {
     await page.evaluate(() => document.querySelectorAll('.toast').forEach((t) => t.remove()));
     await page.fill('#duration', '99999');

@@ -16,7 +16,13 @@ describe('run-history filters → query string', () => {
     expect(historyQuery({ limit: 9999 })).toBe('limit=500&offset=0');
   });
   it('encodes the dashboard query: tag, search, sort by a metric of a joint (GET /api/history)', () => {
-    expect(historyQuery({ tag: 'week 3', q: 'smc k>2', sort: 'rmse', order: 'asc', joint: '2' })).toBe('tag=week+3&q=smc+k%3E2&sort=rmse&order=asc&joint=2&limit=50&offset=0');
+    expect(historyQuery({ tag: 'week 3', q: 'smc k>2', sort: 'rmse', order: 'asc', of: 'joint#2' })).toBe('tag=week+3&q=smc+k%3E2&sort=rmse&order=asc&space=joint&joint=2&limit=50&offset=0');
+  });
+  it('sorts by a metric over one space and unit only (never rad with m, N·m with N)', () => {
+    expect(historyQuery({ sort: 'u_max' })).toBe('sort=u_max&space=joint&unit=rad&limit=50&offset=0');
+    expect(historyQuery({ sort: 'u_max', of: 'task:m' })).toBe('sort=u_max&space=task&unit=m&limit=50&offset=0');
+    expect(historyQuery({ sort: 'duration', of: 'task:m' })).toBe('sort=duration&limit=50&offset=0');
+    expect(filtersFromHash('?joint=2')).toEqual({ of: 'joint#2' });
     expect(filtersFromHash(filtersToHash({ sort: 'tv', order: 'desc', q: 'x' }))).toEqual({ sort: 'tv', order: 'desc', q: 'x' });
   });
   it('escapes values', () => {

@@ -1,4 +1,5 @@
 // Run-history filters ↔ query string of GET /api/runs.
+import { DEFAULT_SEL, entrySelParams, parseEntrySel } from './history';
 import type { RunSummary } from './types';
 
 export interface HistoryFilters {
@@ -15,8 +16,8 @@ export interface HistoryFilters {
   /** "id", "duration" or a metric name */
   sort?: string;
   order?: 'asc' | 'desc';
-  /** 1-based joint of the sorted metric; empty = the largest over the joints */
-  joint?: string;
+  /** which entries the metric columns read (lib/history.ts EntrySel): "joint:rad" (default), "task:m", "joint#2", ... */
+  of?: string;
   limit?: number;
   offset?: number;
 }
@@ -38,7 +39,8 @@ export function historyQuery(f: HistoryFilters): string {
   if (f.q) p.set('q', f.q);
   if (f.sort && f.sort !== 'id') p.set('sort', f.sort);
   if (f.order) p.set('order', f.order);
-  if (f.joint) p.set('joint', f.joint);
+  // the entries a metric sort reads: one space and unit (never rad with m, N·m with N), or one entry
+  if (f.sort && f.sort !== 'id' && f.sort !== 'duration') for (const [k, v] of Object.entries(entrySelParams(parseEntrySel(f.of ?? DEFAULT_SEL)))) p.set(k, v);
   const dated = !!(f.from || f.to);
   p.set('limit', String(dated ? DATED_LIMIT : Math.min(f.limit ?? 50, DATED_LIMIT)));
   p.set('offset', String(dated ? 0 : f.offset ?? 0));
@@ -71,10 +73,13 @@ export function filtersToHash(f: HistoryFilters): string {
 export function filtersFromHash(q: string): HistoryFilters {
   const p = new URLSearchParams(q.startsWith('?') ? q.slice(1) : q);
   const f: HistoryFilters = {};
-  for (const k of ['scenario', 'controller', 'status', 'from', 'to', 'tag', 'q', 'sort', 'joint'] as const) {
+  for (const k of ['scenario', 'controller', 'status', 'from', 'to', 'tag', 'q', 'sort', 'of'] as const) {
     const v = p.get(k);
     if (v) f[k] = v;
   }
+  // links from before the entry selection: joint=N
+  const j = Number(p.get('joint'));
+  if (!f.of && Number.isInteger(j) && j > 0) f.of = `joint#${j}`;
   const o = p.get('order');
   if (o === 'asc' || o === 'desc') f.order = o;
   const lim = Number(p.get('limit'));

@@ -116,16 +116,22 @@ export function layoutTags(items: { x: number; n: number; kind: string }[], rows
   return out;
 }
 
-/** Per-plot markers from a run's metrics: rise and settling time on each joint's error plot (e1, e2, ...). */
-export function metricMarkers(metrics: { metrics: Record<string, number | null> }[] | null | undefined): Map<string, { t: number; label: string; kind: string }[]> {
+/**
+ * Per-plot markers from a run's metrics: rise and settling time on each joint's error plot
+ * (e1, e2, ...) and on each task-space axis's error plot (task-ex1, ...).
+ */
+export function metricMarkers(metrics: { metrics: Record<string, number | null>; space?: string }[] | null | undefined): Map<string, { t: number; label: string; kind: string }[]> {
   const local = new Map<string, { t: number; label: string; kind: string }[]>();
-  (metrics ?? []).forEach((jm, j) => {
+  const count: Record<string, number> = {};
+  (metrics ?? []).forEach((jm) => {
+    const space = jm.space === 'task' ? 'task' : 'joint';
+    const k = (count[space] = (count[space] ?? 0) + 1);
     const ms: { t: number; label: string; kind: string }[] = [];
     const rise = jm.metrics?.rise_time;
     const settle = jm.metrics?.settling_time;
     if (typeof rise === 'number' && Number.isFinite(rise)) ms.push({ t: rise, label: `rise ${rise.toFixed(2)} s`, kind: 'metric' });
     if (typeof settle === 'number' && Number.isFinite(settle)) ms.push({ t: settle, label: `settled ${settle.toFixed(2)} s`, kind: 'metric' });
-    if (ms.length) local.set(`e${j + 1}`, ms);
+    if (ms.length) local.set(space === 'task' ? `task-ex${k}` : `e${k}`, ms);
   });
   return local;
 }

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { nearestSatisfying, type Evaluate } from './nearest';
 import { FormState, parseField } from './formstate';
-import { runAgainRequest, simBesideRequest } from './runagain';
+import { runAgainNote, runAgainRequest, simBesideRequest } from './runagain';
 import type { ParamSpec, RunDetail } from './types';
 
 const spec = (name: string, o: Partial<ParamSpec> = {}): ParamSpec => ({ name, symbol: name, unit: '', shape: 'per_joint', default: 1, min: 0, max: 1e6, min_exclusive: true, tunable: true, description: '', equation: '', ...o });
@@ -62,6 +62,12 @@ describe('run again (finding 8)', () => {
     expect(runAgainRequest(d)).toEqual({ scenario: 'ch2-regulation', controller: 'smc', params: { k: [3, 4] }, duration: 2.5, mode: 'fast', seed: 7 });
     const hw = runAgainRequest({ ...d, mode: 'realtime', speed: 2, backend: 'hardware' } as RunDetail);
     expect(hw).toMatchObject({ mode: 'realtime', speed: 1, backend: 'hardware', seed: 7 });
+  });
+  it('repeats the preset entry and the nominal-model flag (round 2: stored with the run)', () => {
+    const d = { id: 4, scenario: 'ch3-impedance', controller: 'absmc_impedance', variant: 'constant_c2', ideal: true, params: { c1: [1, 1, 1] }, duration: 2, mode: 'fast', speed: 1, seed: 1, backend: 'sim', events: [{ t: 0.5, name: 'c1', old: [1, 1, 1], new: [2, 2, 2] }] } as unknown as RunDetail;
+    expect(runAgainRequest(d)).toMatchObject({ variant: 'constant_c2', ideal: true, params: { c1: [1, 1, 1] } });
+    expect(runAgainNote(d)).toContain('gain change made during it is not repeated');
+    expect(runAgainNote({ ...d, events: [] })).toBeNull();
   });
 });
 

@@ -33,6 +33,8 @@ export interface ControllerInfo {
 
 export interface ScenarioController {
   id: string;
+  /** the preset entry's key (ch3-impedance: variable_c2, constant_c2); default the controller id */
+  variant?: string;
   label: string;
   params: Record<string, number | number[]>;
 }
@@ -57,6 +59,20 @@ export interface Scenario {
   reference_text?: string;
   initial?: unknown;
   nominal?: unknown;
+  /** "joint" (q_d per joint) or "task" (x_d per axis of the tool point) */
+  reference_space?: 'joint' | 'task';
+  /** task-space axes (x, y, z) of task presets */
+  axes?: string[];
+  /** contact walls of the plant, world frame (m, N/m) */
+  walls?: Wall[];
+}
+
+/** A one-sided spring wall: the plane through `point` with unit `normal` pointing into free space. */
+export interface Wall {
+  name: string;
+  normal: [number, number, number];
+  point: [number, number, number];
+  stiffness: number;
 }
 
 export interface Condition {
@@ -92,6 +108,10 @@ export interface RunSummary {
   samples?: number;
   /** "sim" or "hardware" (absent from older servers: simulation). */
   backend?: 'sim' | 'hardware' | string;
+  /** ran on the controllers' nominal model */
+  ideal?: boolean;
+  /** the preset entry its gains came from ("" if none) */
+  variant?: string;
 }
 
 export interface RunEvent {
@@ -105,6 +125,11 @@ export type MetricValues = Record<string, number | null>;
 
 export interface JointMetrics {
   name: string;
+  /** "joint" or "task" (a task-space axis); older servers: absent (joint) */
+  space?: 'joint' | 'task' | string;
+  /** unit of the error metrics (rad, m) and of the effort metrics (N·m; N, the contact force, on task axes) */
+  unit?: string;
+  effort_unit?: string;
   metrics: MetricValues;
   reasons: Record<string, string>;
 }
@@ -161,6 +186,15 @@ export interface HistoryRow extends RunSummary {
   params: Record<string, number[]>;
   metrics: Record<string, (number | null)[]>;
   joints: string[];
+  /** what each entry of the metric columns is (joints, then task axes) */
+  entries?: MetricEntry[];
   tags: string[];
   notes: string;
+}
+
+export interface MetricEntry {
+  name: string;
+  space: 'joint' | 'task' | string;
+  unit: string;
+  effort_unit: string;
 }

@@ -89,9 +89,10 @@ describe('plots users choose (new capability), generic over channel groups', () 
     expect(slidingSlope(params, { lambda: [5, 7] }, 2)).toBe(7);
     expect(slidingSlope([{ name: 'c1', description: 'gain' }], { c1: [1] }, 1)).toBeNull();
   });
-  it('offers the task-space path when the run has task-space channels', () => {
-    expect(taskPath(channelInfos(chans))?.x.channel).toBe('x1');
-    expect(taskPath(channelInfos(chans.slice(0, 9)))).toBeNull();
+  it('offers the task-space path only with the task-space channels labd records (x1..x3 in group x; see taskspace.test.ts)', () => {
+    expect(taskPath(channelInfos(chans))).toBeNull();
+    const task = [1, 2, 3].map((i) => ch(`x${i}`, 'x', 'm'));
+    expect(taskPath(channelInfos([...chans.slice(0, 9), ...task]))?.x.channel).toBe('x1');
   });
   it('gives every status a tone, new ones included', () => {
     expect(statusTone('completed')).toBe('ok');

@@ -90,16 +90,16 @@ export class CompareView {
       h(
         'table',
         { class: 'table metrics compare-table', 'data-testid': 'compare-table' },
-        h('thead', null, h('tr', null, h('th', { scope: 'col' }, 'joint'), h('th', { scope: 'col' }, 'metric'), r.runs.map((run, i) => h('th', { scope: 'col' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.controller}`)))),
+        h('thead', null, h('tr', null, h('th', { scope: 'col' }, 'joint / axis'), h('th', { scope: 'col' }, 'metric'), r.runs.map((run, i) => h('th', { scope: 'col' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.controller}`)))),
         h(
           'tbody',
           null,
           rows.map((row) =>
             h(
               'tr',
-              { 'data-metric': row.metric, 'data-joint': row.joint },
+              { 'data-metric': row.metric, 'data-joint': row.joint, 'data-space': row.space },
               h('td', null, row.joint),
-              h('th', { scope: 'row' }, metricLabel(row.metric)),
+              h('th', { scope: 'row' }, metricLabel(row.metric), row.unit ? h('span', { class: 'unit' }, ` [${row.unit}]`) : null),
               row.values.map((v, i) =>
                 v === null
                   ? h('td', { class: 'num null', title: row.reasons[i] ?? 'not defined' }, '—')

@@ -6,8 +6,8 @@ import { api } from '../api';
 import { errorMessage } from '../lib/errors';
 import { filterByDate, historyQuery, pageText, type HistoryFilters } from '../lib/filters';
 import { fmtDate, fmtNum, metricLabel } from '../lib/format';
-import { DEFAULT_COLUMNS, gainsText, metricCell, metricNames, parseTags } from '../lib/history';
-import { METRIC_ORDER } from '../lib/metrics';
+import { DEFAULT_COLUMNS, DEFAULT_SEL, entryOptions, gainsText, metricCell, metricNames, parseEntrySel, parseTags, type EntrySel } from '../lib/history';
+import { METRIC_ORDER, metricUnit } from '../lib/metrics';
 import { KNOWN_STATUSES } from '../lib/status';
 import type { ControllerInfo, HistoryRow, Scenario } from '../lib/types';
 import { exportLinks, statusBadge } from './common';
@@ -27,7 +27,7 @@ export class HistoryView {
   private statusSel = h('select', { id: 'f-status', 'data-filter': 'status' });
   private tagIn = h('input', { type: 'text', id: 'f-tag', 'data-filter': 'tag', placeholder: 'tag', size: 10 });
   private searchIn = h('input', { type: 'search', id: 'f-search', 'data-filter': 'q', placeholder: 'search: smc k>2 tuned', size: 22, 'aria-label': 'Search by controller, scenario, tag, notes or gain (k>2, lambda=10)' });
-  private jointSel = h('select', { id: 'f-joint', 'aria-label': 'Joint of the metric columns' });
+  private jointSel = h('select', { id: 'f-joint', 'aria-label': 'Which joints or task axes the metric columns read' });
   private fromIn = h('input', { type: 'date', id: 'f-from', 'data-filter': 'from' });
   private toIn = h('input', { type: 'date', id: 'f-to', 'data-filter': 'to' });
   private columnsBtn = h('button', { type: 'button', class: 'btn btn-sm', id: 'history-columns-btn', 'aria-expanded': 'false' }, 'metric columns');
@@ -105,7 +105,8 @@ export class HistoryView {
     clear(this.controllerSel, opt('', 'any'), controllers.map((c) => opt(c.id, c.id)));
     clear(this.statusSel, opt('', 'any'), KNOWN_STATUSES.map((s) => opt(s, s)));
     const dof = Math.max(1, ...scenarios.map((s) => s.dof));
-    clear(this.jointSel, opt('', 'the worst joint'), Array.from({ length: dof }, (_, i) => opt(String(i + 1), `joint ${i + 1}`)));
+    const axes = scenarios.find((s) => s.axes?.length)?.axes ?? [];
+    clear(this.jointSel, entryOptions(dof, axes).map((o) => opt(o.value, o.label)));
     this.writeFilters();
   }
 
@@ -118,7 +119,7 @@ export class HistoryView {
     f.to = this.toIn.value || undefined;
     f.tag = this.tagIn.value.trim() || undefined;
     f.q = this.searchIn.value.trim() || undefined;
-    f.joint = this.jointSel.value || undefined;
+    f.of = this.jointSel.value && this.jointSel.value !== DEFAULT_SEL ? this.jointSel.value : undefined;
   }
 
   private writeFilters(): void {
@@ -130,7 +131,7 @@ export class HistoryView {
     this.toIn.value = f.to ?? '';
     this.tagIn.value = f.tag ?? '';
     this.searchIn.value = f.q ?? '';
-    this.jointSel.value = f.joint ?? '';
+    this.jointSel.value = f.of ?? DEFAULT_SEL;
   }
 
   private renderColumns(): void {
@@ -211,7 +212,13 @@ export class HistoryView {
       b.addEventListener('click', () => this.sortBy(k));
       return h('th', { scope: 'col', 'aria-sort': sortKey === k ? ((f.order ?? 'desc') === 'asc' ? 'ascending' : 'descending') : 'none' }, b);
     };
-    const joint = f.joint ? Number(f.joint) : undefined;
+    const sel = parseEntrySel(f.of ?? DEFAULT_SEL);
+    const colUnit = sel.index === undefined && sel.unit ? sel.unit : '';
+    const effortOf = (u: string) => (u === 'rad' ? 'N·m' : u === 'm' ? 'N' : '');
+    const colLabel = (k: string) => {
+      const u = colUnit ? metricUnit(k, colUnit, effortOf(colUnit)) : '';
+      return u ? `${metricLabel(k)} [${u}]` : metricLabel(k);
+    };
     clear(
       this.tableEl,
       h(
@@ -229,13 +236,13 @@ export class HistoryView {
             h('th', { scope: 'col' }, 'experiment · controller'),
             h('th', { scope: 'col' }, 'status'),
             sortable('duration', 't / duration'),
-            this.columns.map((k: string) => sortable(k, metricLabel(k))),
+            this.columns.map((k: string) => sortable(k, colLabel(k))),
             h('th', { scope: 'col' }, 'tags · notes'),
             h('th', { scope: 'col' }, 'export'),
             h('th', { scope: 'col' }, ''),
           ),
         ),
-        h('tbody', null, runs.map((r) => this.row(r, joint))),
+        h('tbody', null, runs.map((r) => this.row(r, sel))),
       ),
     );
     this.updateCompareBtn();
@@ -256,7 +263,7 @@ export class HistoryView {
     }
   }
 
-  private row(r: HistoryRow, joint?: number): HTMLElement {
+  private row(r: HistoryRow, sel: EntrySel): HTMLElement {
     const cb = h('input', { type: 'checkbox', 'aria-label': `Select run ${r.id} for comparison`, 'data-select': String(r.id), checked: this.selected.has(r.id) });
     cb.addEventListener('change', () => {
       if (cb.checked) this.selected.add(r.id);
@@ -290,8 +297,8 @@ export class HistoryView {
       h('td', null, statusBadge(r.status), r.backend === 'hardware' ? h('span', { class: 'badge backend-badge hw' }, 'hardware') : null),
       h('td', { class: 'num' }, `${fmtNum(r.t)} / ${fmtNum(r.duration)} s`),
       this.columns.map((k: string) => {
-        const c = metricCell(r, k, joint);
-        return h('td', { class: 'num', title: c.title, 'data-metric': k }, c.text);
+        const c = metricCell(r, k, sel);
+        return h('td', { class: 'num', title: c.title, 'data-metric': k, 'data-unit': c.unit }, c.text);
       }),
       h('td', { class: 'tags' }, r.tags.map((t) => h('span', { class: 'chip', 'data-tag': t }, t)), r.notes ? h('span', { class: 'notes', title: r.notes }, ` ${r.notes.slice(0, 40)}${r.notes.length > 40 ? '…' : ''}`) : null, annot),
       h('td', null, exportLinks(r.id)),

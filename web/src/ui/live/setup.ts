@@ -98,6 +98,7 @@ export class RunOptions {
     this.speedIn.value = String(d.speed > 0 ? d.speed : 1);
     this.durationIn.value = String(d.duration);
     this.seedIn.value = Number.isInteger(d.seed) ? String(d.seed) : '';
+    this.idealIn.checked = d.ideal === true;
     (d.backend === 'hardware' && this.hardwarePresent ? this.backendHw : this.backendSim).checked = true;
     this.sync();
   }

@@ -4,11 +4,10 @@
 import { api, wsUrl } from '../../api';
 import { ApiError, errorMessage } from '../../lib/errors';
 import { markerEvents, metricMarkers, plantChanges } from '../../lib/markers';
-import { plainWords } from '../../lib/plain';
 import { choiceKey, parseChoice, runPlots, type PlotChoice } from '../../lib/plotdefs';
-import { runAgainRequest, simBesideRequest, type StartBody } from '../../lib/runagain';
+import { runAgainNote, runAgainRequest, simBesideRequest, type StartBody } from '../../lib/runagain';
 import { navigate } from '../../app/router';
-import { initialValues, type ParamValues } from '../../lib/schema';
+import type { ParamValues } from '../../lib/schema';
 import type { Channel, ConditionsResult, ControllerInfo, JointMetrics, RunDetail, RunEvent, RunSummary, Scenario } from '../../lib/types';
 import { exportLinks, metricsTable } from '../common';
 import { clear, h, toast } from '../dom';
@@ -17,10 +16,9 @@ import { ArmView } from '../arm/armview';
 import { PlotChooser } from '../plots/chooser';
 import { PlotGroup } from '../plots/group';
 import { RunBar } from '../runbar';
-import { body, ConditionsPanel } from './conditions';
+import { body } from './conditions';
 import { EventList } from './eventlist';
-import { ParamsForm } from './params';
-import { RunOptions, scenarioInfo } from './setup';
+import { SetupPanel } from './setuppanel';
 
 interface RunState {
   id: number;
@@ -42,13 +40,10 @@ interface RunState {
 export class LiveView {
   readonly el: HTMLElement;
   readonly runbar = new RunBar();
-  private scenarios: Scenario[] = [];
-  private controllers = new Map<string, ControllerInfo>();
-  private scenario: Scenario | null = null;
-  private controller: ControllerInfo | null = null;
-  private params = new ParamsForm();
-  private conds = new ConditionsPanel();
-  private options = new RunOptions();
+  private setup = new SetupPanel();
+  private params = this.setup.params;
+  private conds = this.setup.conds;
+  private options = this.setup.options;
   private run: RunState | null = null;
   /** gains in force on the server for the live run, and their conditions */
   private applied: ParamValues = {};
@@ -59,15 +54,10 @@ export class LiveView {
   private eventList = new EventList();
   private arm = new ArmView();
   private armScenario = '';
-  private scenarioSel = h('select', { id: 'scenario', 'data-testid': 'scenario' });
-  private scenarioInfo = h('div', { class: 'scenario-info' });
-  private controllerSel = h('select', { id: 'controller', 'data-testid': 'controller' });
-  private controllerInfo = h('div', { class: 'controller-info' });
   private plotsEl = h('div', { class: 'plots', id: 'plots', 'data-samples': '0' });
   private toolsEl = h('div', { class: 'run-tools' });
   private emptyEl = h('div', { class: 'empty-state' }, h('h2', null, 'No run on screen'), h('p', null, 'Pick a scenario and a controller, adjust the gains, then press Start. Past runs open from History.'));
   private metricsEl = h('div', { id: 'metrics' });
-  private setupEl: HTMLElement;
   private lastReadout = 0;
 
   constructor() {
@@ -76,22 +66,6 @@ export class LiveView {
     this.plots.onViewChange = (v) => this.refine(v);
     this.plots.onProbe = (p) => this.arm.update(p.values);
     this.arm.onReplay = (t) => this.plots.setCursor(t);
-    const toggle = h('button', { type: 'button', class: 'btn setup-toggle', id: 'setup-toggle', 'aria-expanded': 'true', 'aria-controls': 'setup' }, 'Set-up ▾');
-    this.setupEl = h(
-      'aside',
-      { class: 'setup', id: 'setup', 'aria-label': 'Run set-up' },
-      h('section', { class: 'card' }, h('label', { for: 'scenario', class: 'sec-title' }, 'Experiment'), this.scenarioSel, this.scenarioInfo),
-      h('section', { class: 'card' }, h('label', { for: 'controller', class: 'sec-title' }, 'Controller'), this.controllerSel, this.controllerInfo),
-      h('section', { class: 'card' }, h('h2', { class: 'sec-title' }, 'Gains'), this.params.el),
-      h('section', { class: 'card', id: 'conditions-card' }, h('h2', { class: 'sec-title' }, 'Stability conditions ', this.conds.summary), this.conds.el),
-      this.options.el,
-      this.conds.sticky,
-    );
-    toggle.addEventListener('click', () => {
-      const collapsed = this.setupEl.classList.toggle('collapsed');
-      toggle.setAttribute('aria-expanded', String(!collapsed));
-      toggle.textContent = collapsed ? 'Set-up ▸' : 'Set-up ▾';
-    });
     const main = h(
       'section',
       { class: 'run', 'aria-label': 'Run' },
@@ -102,9 +76,7 @@ export class LiveView {
       this.plotsEl,
       h('div', { class: 'bottom' }, h('section', { class: 'card' }, h('h2', { class: 'sec-title' }, 'Events ', h('span', { class: 'muted' }, '(numbers as on the plots)')), this.eventList.el), h('section', { class: 'card grow' }, h('h2', { class: 'sec-title' }, 'Metrics'), this.metricsEl)),
     );
-    this.el = h('div', { class: 'view live', id: 'view-live' }, this.runbar.el, toggle, h('div', { class: 'live-body' }, this.setupEl, main));
-    this.scenarioSel.addEventListener('change', () => this.selectScenario(this.scenarioSel.value));
-    this.controllerSel.addEventListener('change', () => this.selectController(this.controllerSel.value));
+    this.el = h('div', { class: 'view live', id: 'view-live' }, this.runbar.el, this.setup.toggle, h('div', { class: 'live-body' }, this.setup.el, main));
     this.runbar.onStart = () => void this.start();
     this.runbar.onStop = () => void this.stop();
     this.runbar.onRunAgain = () => void this.runAgain();
@@ -116,7 +88,7 @@ export class LiveView {
     this.conds.busy = () => this.isRunning;
     this.chooser.onChange = (c) => {
       this.choice = c;
-      if (this.run) localStorage.setItem(choiceKey(this.run.summary?.scenario ?? this.scenario?.id ?? '', this.run.summary?.controller ?? this.controller?.id ?? ''), JSON.stringify(c));
+      if (this.run) localStorage.setItem(choiceKey(this.run.summary?.scenario ?? this.setup.scenario?.id ?? '', this.run.summary?.controller ?? this.setup.controller?.id ?? ''), JSON.stringify(c));
       this.applyPlots();
       this.chooser.render();
     };
@@ -126,23 +98,18 @@ export class LiveView {
   async init(): Promise<void> {
     try {
       const [sc, ct] = await Promise.all([api.scenarios(), api.controllers()]);
-      this.scenarios = sc;
-      this.controllers = new Map(ct.map((c) => [c.id, c]));
+      this.setup.setCatalogue(sc, ct);
     } catch (e) {
       toast(errorMessage(e, 'Loading scenarios and controllers'), 'error');
-      clear(this.scenarioInfo, h('p', { class: 'error' }, errorMessage(e)));
-      return;
+      this.setup.showError(errorMessage(e));
     }
-    clear(this.scenarioSel, this.scenarios.map((s) => h('option', { value: s.id }, `${s.id} — ${plainWords(s.title)}`)));
-    if (this.scenarios.length === 0) return void clear(this.scenarioInfo, h('p', { class: 'empty' }, 'The server has no scenarios.'));
-    this.selectScenario(this.scenarios[0].id);
   }
 
   get scenarioList(): Scenario[] {
-    return this.scenarios;
+    return this.setup.scenarios;
   }
   get controllerList(): ControllerInfo[] {
-    return [...this.controllers.values()];
+    return [...this.setup.controllers.values()];
   }
   get isRunning(): boolean {
     return !!this.run?.live && this.run.status === 'running';
@@ -160,47 +127,8 @@ export class LiveView {
 
   // ---------- set-up ----------
 
-  selectScenario(id: string, keepController?: string, params?: Record<string, number[]>): void {
-    const s = this.scenarios.find((x) => x.id === id) ?? null;
-    this.scenario = s;
-    this.scenarioSel.value = id;
-    if (!s) return;
-    this.options.durationIn.value = String(s.duration);
-    clear(this.scenarioInfo, scenarioInfo(s));
-    const opts = s.controllers?.length ? s.controllers.map((c) => ({ id: c.id, label: c.label || this.controllers.get(c.id)?.name || c.id })) : this.controllerList.map((c) => ({ id: c.id, label: c.name }));
-    clear(this.controllerSel, opts.map((o) => h('option', { value: o.id }, `${o.id} — ${plainWords(o.label)}`)));
-    const pick = keepController && opts.some((o) => o.id === keepController) ? keepController : opts[0]?.id;
-    if (pick) this.selectController(pick, params);
-    else clear(this.params.el, h('p', { class: 'empty' }, 'This scenario lists no controllers.'));
-  }
-
-  private presetOf(id: string): { values: ParamValues; label: string } | null {
-    const s = this.scenario;
-    const c = this.controllers.get(id);
-    const p = s?.controllers?.find((x) => x.id === id);
-    if (!s || !c || !p) return null;
-    return { values: initialValues(c.params, s.dof, p.params), label: plainWords(p.label) || id };
-  }
-
-  selectController(id: string, params?: Record<string, number[]>): void {
-    const label = this.scenario?.controllers?.find((x) => x.id === id)?.label ?? id;
-    const c = this.controllers.get(id) ?? { id, name: label, params: [], signals: [] };
-    this.controller = c;
-    this.controllerSel.value = id;
-    if (!this.scenario) return;
-    const exp = this.scenario.controllers?.find((x) => x.id === id)?.params;
-    const values = initialValues(c.params, this.scenario.dof, exp, params);
-    clear(this.controllerInfo, c.law ? h('p', { class: 'law' }, plainWords(c.law)) : null);
-    this.params.render(c.params, this.scenario.dof, this.scenario.joints ?? [], values);
-    this.params.lock(this.isRunning);
-    this.conds.schedule.cancel();
-    void this.conds.evaluate();
-  }
-
   private condContext(): void {
-    if (!this.scenario || !this.controller) return;
-    const preset = this.presetOf(this.controller.id);
-    this.conds.setContext({ scenario: this.scenario.id, controller: this.controller.id, specs: this.controller.params, values: this.params.current, invalid: this.params.state.blockReason(), preset: preset?.values ?? null, presetLabel: preset?.label ?? '' });
+    this.setup.condContext();
   }
 
   private onValidity(): void {
@@ -262,16 +190,17 @@ export class LiveView {
   }
 
   private async start(): Promise<void> {
-    if (!this.scenario || !this.controller || this.isRunning) return;
+    const sc = this.setup.scenario;
+    if (!sc || !this.setup.controller || this.isRunning) return;
     if (!this.params.syncFromBoxes()) return void toast(`Cannot start: ${this.params.state.blockReason()}`, 'error');
-    const o = this.options.read(this.scenario.duration);
+    const o = this.options.read(sc.duration);
     if (!o.ok) return void toast(o.error, 'error');
     this.conds.schedule.cancel();
     this.condContext();
     const cond = await this.conds.evaluate();
     if (this.conds.error) return void toast(`Cannot start: ${this.conds.error}`, 'error');
     if (!(await this.confirmConditions(cond))) return;
-    const req: StartBody = { scenario: this.scenario.id, controller: this.controller.id, params: body(this.controller.params, this.params.current), ...o.req };
+    const req: StartBody = { ...this.setup.request()!, ...o.req };
     await this.launch(req, cond);
   }
 
@@ -282,7 +211,7 @@ export class LiveView {
       const { id } = await api.start(req);
       this.applied = this.params.current;
       this.appliedConds = cond;
-      this.attachLive(id, req.duration ?? this.scenario?.duration ?? 1, !!req.ideal);
+      this.attachLive(id, req.duration ?? this.setup.scenario?.duration ?? 1, !!req.ideal);
       history.replaceState(null, '', `#/run/${id}`);
     } catch (e) {
       toast(errorMessage(e, 'Starting the run'), 'error');
@@ -294,8 +223,10 @@ export class LiveView {
   private async runAgain(): Promise<void> {
     const d = this.run?.detail;
     if (!d || this.isRunning) return;
-    const req = runAgainRequest({ ...d, ideal: this.run?.ideal });
-    this.loadSetupFrom(d);
+    const req = runAgainRequest(d);
+    const note = runAgainNote(d);
+    this.setup.loadFrom(d);
+    if (note) toast(note, 'info');
     this.condContext();
     const cond = await this.conds.evaluate();
     if (!(await this.confirmConditions(cond))) return;
@@ -336,7 +267,7 @@ export class LiveView {
   }
 
   private newRun(id: number, d: Partial<RunDetail>, live: boolean): RunState {
-    return { id, summary: (d as RunSummary) ?? null, detail: null, status: d.status ?? 'running', live, events: d.events ?? [], metrics: d.metrics ?? null, duration: d.duration ?? 1, t: d.t ?? 0, joints: d.joints ?? this.scenario?.joints ?? [], channels: d.channels ?? [], cause: d.end?.cause ?? '', ideal: false, decimated: false };
+    return { id, summary: (d as RunSummary) ?? null, detail: null, status: d.status ?? 'running', live, events: d.events ?? [], metrics: d.metrics ?? null, duration: d.duration ?? 1, t: d.t ?? 0, joints: d.joints ?? this.setup.scenario?.joints ?? [], channels: d.channels ?? [], cause: d.end?.cause ?? '', ideal: d.ideal === true, decimated: false };
   }
 
   async open(id: number): Promise<void> {
@@ -348,7 +279,7 @@ export class LiveView {
           const d = run.detail ?? (await api.run(id));
           if (this.run !== run) return;
           this.fill(d);
-          if (d.status !== 'running') this.loadSetupFrom(d);
+          if (d.status !== 'running') this.setup.loadFrom(d);
         } catch (e) {
           toast(errorMessage(e, `Opening run ${id}`), 'error');
         }
@@ -362,8 +293,8 @@ export class LiveView {
       return void toast(errorMessage(e, `Opening run ${id}`), 'error');
     }
     if (d.status === 'running') {
-      if (this.scenarios.some((x) => x.id === d.scenario)) this.selectScenario(d.scenario, d.controller, d.params_now ?? d.params);
-      this.attachLive(id, d.duration, false);
+      if (this.setup.scenarios.some((x) => x.id === d.scenario)) this.setup.selectScenario(d.scenario, d, d.params_now ?? d.params);
+      this.attachLive(id, d.duration, d.ideal === true);
       this.applied = this.params.current;
       this.appliedConds = this.conds.result;
       this.fill(d);
@@ -372,7 +303,7 @@ export class LiveView {
     this.run = { ...this.newRun(id, d, false), detail: d, summary: d };
     this.plots.streaming = false;
     this.plots.reset();
-    this.loadSetupFrom(d);
+    this.setup.loadFrom(d);
     this.applyPlots();
     this.renderRun();
     const names = (d.channels ?? []).map((c) => c.name);
@@ -395,11 +326,6 @@ export class LiveView {
     if (!run || run.live || !run.decimated) return;
     if (this.refineTimer) clearTimeout(this.refineTimer);
     this.refineTimer = setTimeout(() => (view ? this.plots.source.refine(run.id, view[0], view[1]) : this.plots.source.overview()), 250);
-  }
-
-  private loadSetupFrom(d: RunDetail): void {
-    if (this.scenarios.some((s) => s.id === d.scenario)) this.selectScenario(d.scenario, d.controller, d.params);
-    this.options.fill(d);
   }
 
   private fill(d: RunDetail): void {
@@ -489,12 +415,14 @@ export class LiveView {
   private applyPlots(): void {
     const run = this.run;
     if (!run || !run.channels.length) return;
-    const scen = run.summary?.scenario ?? this.scenario?.id ?? '';
-    const ctrl = run.summary?.controller ?? this.controller?.id ?? '';
+    const scen = run.summary?.scenario ?? this.setup.scenario?.id ?? '';
+    const ctrl = run.summary?.controller ?? this.setup.controller?.id ?? '';
     this.choice = parseChoice(localStorage.getItem(choiceKey(scen, ctrl)));
-    const { defaults, shown, infos, suggestions } = runPlots(run.channels, this.scenario?.joints ?? run.joints, this.choice, this.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied);
-    this.plots.setDefs(shown);
-    const sc = this.scenarios.find((x) => x.id === scen);
+    const sc = this.setup.scenarios.find((x) => x.id === scen);
+    const stored = localStorage.getItem(choiceKey(scen, ctrl));
+    const { defaults, shown, infos, suggestions, initial } = runPlots(run.channels, sc?.joints ?? run.joints, parseChoice(stored), this.setup.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied, { axes: sc?.axes, walls: sc?.walls });
+    this.choice = stored ? parseChoice(stored) : initial;
+    this.plots.setDefs(stored ? shown : runPlots(run.channels, sc?.joints ?? run.joints, initial, this.setup.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied, { axes: sc?.axes, walls: sc?.walls }).shown);
     if (sc && scen !== this.armScenario) {
       this.armScenario = scen;
       void this.arm.setScenario(sc.plant, sc.dof).then(() => (this.plots.probe = this.arm.channels.length ? { channels: this.arm.channels, t: null } : null));
@@ -507,7 +435,8 @@ export class LiveView {
   private refreshMarkers(): void {
     const run = this.run;
     if (!run) return;
-    const plant = run.ideal ? [] : plantChanges(this.scenarios.find((s) => s.id === (run.summary?.scenario ?? this.scenario?.id))?.plant);
+    const ideal = run.detail?.ideal ?? run.summary?.ideal ?? run.ideal;
+    const plant = ideal ? [] : plantChanges(this.setup.scenarios.find((s) => s.id === (run.summary?.scenario ?? this.setup.scenario?.id))?.plant);
     const m = markerEvents(run.events as (RunEvent & Record<string, unknown>)[], plant, run.duration);
     this.plots.setEvents(m);
     this.eventList.render(m, run.live ? 'No changes yet — change a gain marked "live" to tune.' : 'No gain changes.');
@@ -519,11 +448,8 @@ export class LiveView {
 
   private renderBar(): void {
     const run = this.run;
-    this.params.lock(this.isRunning);
-    this.options.running = this.isRunning;
-    this.options.sync();
-    for (const el of [this.scenarioSel, this.controllerSel]) el.disabled = this.isRunning;
-    const blocked = !this.controller ? 'Pick a controller first.' : this.params.state.blockReason();
+    this.setup.lock(this.isRunning);
+    const blocked = !this.setup.controller ? 'Pick a controller first.' : this.params.state.blockReason();
     this.runbar.render({ id: run?.id ?? null, status: run?.status ?? '', summary: run?.summary ?? null, t: Math.max(run?.t ?? 0, this.plots.tLast), duration: run?.duration ?? 0, running: this.isRunning, blocked, canRunAgain: !!run?.detail && !this.isRunning, canSimBeside: !!run?.detail && !this.isRunning && run.detail.backend === 'hardware', cause: run?.cause ?? '', readout: this.readoutText() });
     document.title = run ? `Run #${run.id} · ${run.status} — RobustLab` : 'RobustLab';
   }

@@ -340,7 +340,14 @@ export class PlotGroup {
     const plots = this.time
       .filter((p) => p.visible)
       .map((p) => ({ key: p.def.id, channels: p.def.series.map((s) => s.channel), buckets: Math.max(50, Math.floor(p.u.bbox.width / devicePixelRatio || p.u.width)) }));
-    const xy = this.xy.filter((p) => p.visible).map((p) => ({ key: p.plot.def.id, x: p.plot.def.x.channel, y: p.plot.def.y.channel, maxPoints: 3000 }));
+    const xy = this.xy
+      .filter((p) => p.visible)
+      .flatMap((p) => {
+        const d = p.plot.def;
+        const path = { key: d.id, x: d.x.channel, y: d.y.channel, maxPoints: 3000 };
+        // the reference path (x_d against z_d) of a task-space path, drawn dashed
+        return d.ref ? [path, { key: `${d.id}#ref`, x: d.ref.x, y: d.ref.y, maxPoints: 1500 }] : [path];
+      });
     this.source
       .frame(this.view, this.domain, plots, xy, this.probe ?? undefined)
       .then((f) => {
@@ -386,7 +393,7 @@ export class PlotGroup {
       this.applying = false;
     }
     const xyKey = new Map<string, XYData>(f.xy.map((p) => [p.key, p]));
-    for (const x of this.xy) if (xyKey.has(x.plot.def.id)) x.plot.draw(xyKey.get(x.plot.def.id));
+    for (const x of this.xy) if (xyKey.has(x.plot.def.id)) x.plot.draw(xyKey.get(x.plot.def.id), xyKey.get(`${x.plot.def.id}#ref`));
     if (f.probe && this.onProbe) this.onProbe(f.probe);
     const ms = performance.now() - t0;
     this.lastDrawAt = performance.now();

@@ -1,5 +1,6 @@
 // An XY plot on a canvas: y against x over the visible time window (phase portraits,
-// task-space paths), with guide lines (s = 0, walls), nice ticks and the latest point marked.
+// task-space paths), with guide lines (s = 0, walls with their solid side shaded), an optional
+// reference path drawn dashed (x_d against z_d), nice ticks and the latest point marked.
 import { niceTicks, paddedRange, tickLabels } from '../../lib/ticks';
 import type { XYPlotDef } from '../../lib/plotdefs';
 import type { XYData } from '../../lib/store';
@@ -22,7 +23,7 @@ export class XYPlot {
       { class: 'plot xy', 'data-plot': def.id, 'data-kind': 'xy' },
       h('div', { class: 'plot-title' }, def.title),
       this.canvas,
-      h('div', { class: 'xy-legend' }, h('span', null, `${def.y.label} [${def.y.unit}] against ${def.x.label} [${def.x.unit}]`), ...def.guides.map((g) => h('span', { class: 'guide' }, `— ${g.label}`)), def.note ? h('span', { class: 'muted' }, def.note) : null),
+      h('div', { class: 'xy-legend' }, h('span', null, `${def.y.label} [${def.y.unit}] against ${def.x.label} [${def.x.unit}]`), def.ref ? h('span', { class: 'guide ref' }, `- - ${def.ref.label} (reference)`) : null, ...def.guides.map((g) => h('span', { class: 'guide' }, `— ${g.label}`)), def.note ? h('span', { class: 'muted' }, def.note) : null),
     );
   }
 
@@ -30,7 +31,7 @@ export class XYPlot {
     this.w = Math.max(160, Math.floor(w));
   }
 
-  draw(d: XYData | undefined): void {
+  draw(d: XYData | undefined, ref?: XYData): void {
     const dpr = devicePixelRatio;
     const W = this.w;
     const H = this.hgt;
@@ -50,8 +51,20 @@ export class XYPlot {
     const R = 8;
     const pw = W - L - R;
     const ph = H - T - B;
-    const [x0, x1] = d && d.x.length ? paddedRange(d.lo[0], d.hi[0]) : [-1, 1];
-    const [y0, y1] = d && d.x.length ? paddedRange(d.lo[1], d.hi[1]) : [-1, 1];
+    // the range holds the path, the reference and the walls (vertical and horizontal guides)
+    let [lx, hx, ly, hy] = [Infinity, -Infinity, Infinity, -Infinity];
+    for (const p of [d, ref]) {
+      if (!p || !p.x.length) continue;
+      [lx, hx, ly, hy] = [Math.min(lx, p.lo[0]), Math.max(hx, p.hi[0]), Math.min(ly, p.lo[1]), Math.max(hy, p.hi[1])];
+    }
+    const any = lx <= hx;
+    if (any)
+      for (const g of this.def.guides) {
+        if (g.type === 'vline') [lx, hx] = [Math.min(lx, g.x), Math.max(hx, g.x)];
+        if (g.type === 'hline') [ly, hy] = [Math.min(ly, g.y), Math.max(hy, g.y)];
+      }
+    const [x0, x1] = any ? paddedRange(lx, hx) : [-1, 1];
+    const [y0, y1] = any ? paddedRange(ly, hy) : [-1, 1];
     const X = (v: number) => L + ((v - x0) / (x1 - x0)) * pw;
     const Y = (v: number) => T + ph - ((v - y0) / (y1 - y0)) * ph;
     ctx.font = '12px system-ui, sans-serif';
@@ -80,6 +93,25 @@ export class XYPlot {
     ctx.beginPath();
     ctx.rect(L, T, pw, ph);
     ctx.clip();
+    // the solid side of each wall, shaded
+    ctx.fillStyle = c.kinds.gain;
+    ctx.globalAlpha = 0.12;
+    for (const g of this.def.guides) {
+      if (!g.solid) continue;
+      ctx.beginPath();
+      if (g.type === 'vline') ctx.rect(g.solid === 'right' ? X(g.x) : L, T, g.solid === 'right' ? L + pw - X(g.x) : X(g.x) - L, ph);
+      else if (g.type === 'hline') ctx.rect(L, g.solid === 'above' ? T : Y(g.y), pw, g.solid === 'above' ? Y(g.y) - T : T + ph - Y(g.y));
+      else {
+        const yEdge = g.solid === 'above' ? T : T + ph;
+        ctx.moveTo(X(x0), Y(g.slope * x0 + g.intercept));
+        ctx.lineTo(X(x1), Y(g.slope * x1 + g.intercept));
+        ctx.lineTo(X(x1), yEdge);
+        ctx.lineTo(X(x0), yEdge);
+        ctx.closePath();
+      }
+      ctx.fill();
+    }
+    ctx.globalAlpha = 1;
     ctx.strokeStyle = c.kinds.gain;
     ctx.setLineDash([5, 4]);
     for (const g of this.def.guides) {
@@ -93,6 +125,25 @@ export class XYPlot {
       } else {
         ctx.moveTo(L, Y(g.y));
         ctx.lineTo(L + pw, Y(g.y));
+      }
+      ctx.stroke();
+    }
+    if (ref && ref.x.length) {
+      ctx.strokeStyle = c.ref;
+      ctx.lineWidth = 1.25;
+      ctx.setLineDash([6, 4]);
+      ctx.beginPath();
+      let pen = false;
+      for (let i = 0; i < ref.x.length; i++) {
+        const vx = ref.x[i];
+        const vy = ref.y[i];
+        if (vx !== vx || vy !== vy) {
+          pen = false;
+          continue;
+        }
+        if (pen) ctx.lineTo(X(vx), Y(vy));
+        else ctx.moveTo(X(vx), Y(vy));
+        pen = true;
       }
       ctx.stroke();
     }
@@ -122,5 +173,7 @@ export class XYPlot {
     }
     ctx.restore();
     this.cell.dataset.points = String(d?.x.length ?? 0);
+    this.cell.dataset.refPoints = String(ref?.x.length ?? 0);
+    this.cell.dataset.guides = String(this.def.guides.length);
   }
 }
