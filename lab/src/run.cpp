@@ -196,6 +196,7 @@ bool Run::postParamChange(int paramIndex, std::span<const double> values) {
   std::lock_guard<std::mutex> lock(pendingMutex_);
   if (pendingCount_ >= pending_.size()) return false;
   Pending& p = pending_[pendingCount_++];
+  hasPending_.store(true, std::memory_order_release);
   p.index = paramIndex;
   p.count = static_cast<int>(values.size());
   std::copy(values.begin(), values.end(), p.values.begin());
@@ -224,6 +225,7 @@ void Run::applyPendingChanges() noexcept {
     }
   }
   pendingCount_ = 0;
+  hasPending_.store(false, std::memory_order_relaxed);
 }
 
 void Run::finish(RunStatus s, const char* cause) noexcept {
@@ -240,7 +242,8 @@ bool Run::step() noexcept {
     finish(RunStatus::stopped, "stopped on request");
     return false;
   }
-  applyPendingChanges();
+  // An atomic flag first: the common step (nothing posted) takes no lock.
+  if (hasPending_.load(std::memory_order_acquire)) applyPendingChanges();
   const double t = static_cast<double>(k_) * Ts_;
   auto& plant = *exp_.plant;
   if (plant.measuresItself()) exp_.sensor->measureReading(plant.q(), plant.qd(), meas_);
@@ -259,6 +262,11 @@ bool Run::step() noexcept {
   // Record the sample of time t (torque filled after the plant applied it).
   std::span<double> row = recorder_.beginRow();
   const bool haveRow = !row.empty();
+  if (!haveRow) {
+    // Only when memory for the next chunk of samples could not be had.
+    finish(RunStatus::failed, "no memory left to record the samples");
+    return false;
+  }
   std::size_t c = 0;
   if (haveRow) {
     row[c++] = t;
@@ -333,8 +341,8 @@ bool Run::step() noexcept {
 }
 
 const RunEnd& Run::runToEnd() noexcept {
-  while (step()) {
-  }
+  while (step())
+    if ((k_ & 255) == 0) recorder_.reserveAhead();
   return end_;
 }
 

@@ -1,7 +1,8 @@
 // What a run was asked for and what its metrics are measured in, as stored: the ideal
-// flag and the preset variant (migration 0005-run-ideal-variant, so that "Run again"
+// flag and the preset variant (migration 0007-run-ideal-variant, so that "Run again"
 // repeats a run exactly), each metric entry's space and units (migration
-// 0006-metric-units, also carried over for runs stored before it), and the history's
+// 0006-metric-units) with its index in its space, also carried over for runs stored before
+// (0008-metric-space-index), and the history's
 // sort by a metric that never mixes joint and task-space entries or units.
 #include "robustlab/db/database.hpp"
 #include "robustlab/db/history.hpp"
