@@ -31,6 +31,21 @@ const inViewport = (page, sel) =>
     const r = el.getBoundingClientRect();
     return r.width > 0 && r.top >= 0 && r.left >= 0 && r.bottom <= innerHeight && r.right <= innerWidth;
   }, sel);
+// pixels the arm view has drawn (its WebGL canvas keeps its buffer, so both renderers can be read)
+const armPainted = (page) =>
+  page.evaluate(() => {
+    const c = document.querySelector('#arm-view canvas');
+    if (!c || !c.width) return 0;
+    const t = document.createElement('canvas');
+    t.width = c.width;
+    t.height = c.height;
+    const g = t.getContext('2d');
+    g.drawImage(c, 0, 0);
+    const d = g.getImageData(0, 0, t.width, t.height).data;
+    let n = 0;
+    for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
+    return n;
+  });
 async function pick(page, scenario, controller) {
   await page.selectOption('#scenario', scenario);
   await page.selectOption('#controller', controller);
@@ -317,12 +332,14 @@ try {
     await page.waitForSelector('dialog[open], #runbar .badge[data-status="running"], #runbar .badge[data-status="completed"]');
     if (await page.locator('dialog[open] [data-action="confirm"]').count()) await page.click('dialog[open] [data-action="confirm"]');
     await page.waitForSelector('#metrics table[data-testid="metrics-table"]', { timeout: 30000 });
-    await page.waitForFunction(() => (document.querySelector('#arm-view canvas')?.dataset.pose ?? '').split(',').length === 3);
-    const end = await page.getAttribute('#arm-view canvas', 'data-pose');
+    await page.waitForFunction(() => (document.querySelector('#arm-view')?.dataset.pose ?? '').split(',').length === 3);
+    const end = await page.getAttribute('#arm-view', 'data-pose');
+    assert((await page.getAttribute('#arm-view', 'data-renderer')) === 'webgl', `the 3D arm is drawn with ${await page.getAttribute('#arm-view', 'data-renderer')}, not WebGL`);
+    assert((await armPainted(page)) > 200, 'the WebGL arm view drew nothing');
     await page.waitForSelector('#replay', { state: 'visible' });
     await page.fill('#replay', '300');
     await page.dispatchEvent('#replay', 'input');
-    await page.waitForFunction((e) => (document.querySelector('#arm-view canvas')?.dataset.pose ?? e) !== e, end);
+    await page.waitForFunction((e) => (document.querySelector('#arm-view')?.dataset.pose ?? e) !== e, end);
     const cur = Number(await page.getAttribute('#plots', 'data-cursor'));
     assert(Math.abs(cur - 0.9) < 0.01, `the plots show the replay time at ${cur} s, expected 0.9`);
     await page.fill('#replay', '1000');
@@ -384,6 +401,19 @@ try {
     await page.waitForSelector('#metrics th[data-space="task"][data-entry="z"]');
     assert(await page.locator('#metrics td[data-space="task"][data-unit="N"]').count(), 'no task-axis metric in N (contact force)');
     assert(await page.locator('#metrics td[data-space="joint"][data-unit="N·m"]').count(), 'no joint metric in N·m');
+    // the arm view: both walls of the preset and the contact force as an arrow at the tool
+    await page.waitForFunction(() => document.querySelector('#arm-view')?.dataset.walls === '2');
+    const force = Number(await page.getAttribute('#arm-view', 'data-force'));
+    assert(force > 0.05, `no contact force arrow at the end of the run (|F| = ${force} N)`);
+    assert(/contact force \d/.test((await page.textContent('#arm-force')) ?? ''), 'the contact force is not named');
+    // the same in the 2D fallback (no WebGL)
+    const p2 = await ctx.newPage();
+    await p2.addInitScript(() => localStorage.setItem('rl.arm.renderer', 'canvas'));
+    await p2.goto(`${base}/#/run/${first}`);
+    await p2.waitForFunction(() => document.querySelector('#arm-view')?.dataset.renderer === 'canvas' && document.querySelector('#arm-view')?.dataset.walls === '2' && Number(document.querySelector('#arm-view')?.dataset.force) > 0.05, null, { timeout: 30000 });
+    assert((await armPainted(p2)) > 200, 'the 2D fallback arm view drew nothing');
+    await p2.evaluate(() => localStorage.removeItem('rl.arm.renderer'));
+    await p2.close();
     await page.click('#run-again');
     await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, first);
     const again = await runId(page);

@@ -417,15 +417,18 @@ export class LiveView {
     if (!run || !run.channels.length) return;
     const scen = run.summary?.scenario ?? this.setup.scenario?.id ?? '';
     const ctrl = run.summary?.controller ?? this.setup.controller?.id ?? '';
-    this.choice = parseChoice(localStorage.getItem(choiceKey(scen, ctrl)));
     const sc = this.setup.scenarios.find((x) => x.id === scen);
+    // the user's stored choice, or (none yet) the run's initial one: a task run adds its path
     const stored = localStorage.getItem(choiceKey(scen, ctrl));
-    const { defaults, shown, infos, suggestions, initial } = runPlots(run.channels, sc?.joints ?? run.joints, parseChoice(stored), this.setup.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied, { axes: sc?.axes, walls: sc?.walls });
-    this.choice = stored ? parseChoice(stored) : initial;
-    this.plots.setDefs(stored ? shown : runPlots(run.channels, sc?.joints ?? run.joints, initial, this.setup.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied, { axes: sc?.axes, walls: sc?.walls }).shown);
+    const plotsOf = (c: PlotChoice) => runPlots(run.channels, sc?.joints ?? run.joints, c, this.setup.controllers.get(ctrl)?.params ?? [], run.detail?.params ?? this.applied, { axes: sc?.axes, walls: sc?.walls });
+    let r = plotsOf(parseChoice(stored));
+    if (!stored) r = plotsOf(r.initial);
+    this.choice = stored ? parseChoice(stored) : r.initial;
+    const { defaults, shown, infos, suggestions } = r;
+    this.plots.setDefs(shown);
     if (sc && scen !== this.armScenario) {
       this.armScenario = scen;
-      void this.arm.setScenario(sc.plant, sc.dof).then(() => (this.plots.probe = this.arm.channels.length ? { channels: this.arm.channels, t: null } : null));
+      void this.arm.setScenario(sc.plant, sc.dof, sc.walls ?? []).then(() => (this.plots.probe = this.arm.channels.length ? { channels: this.arm.channels, t: null } : null));
     }
     this.plots.setCursor(null);
     this.chooser.set(this.choice, { defaults, shown, channels: infos, suggestions });
