@@ -392,6 +392,7 @@ try {
     for (const id of ['task-x1', 'task-ex1', 'task-f1', 'task-x3', 'task-ex3', 'task-f3']) assert(await page.locator(`[data-plot="${id}"]`).count(), `no plot ${id} on a task-space run`);
     const unit = await page.textContent('[data-plot="task-f3"] .plot-title');
     assert(/\[N\]/.test(unit ?? ''), `the contact force plot is not in N: ${unit}`);
+    await page.locator('[data-plot="task-path"]').scrollIntoViewIfNeeded();
     await page.waitForFunction(() => {
       const p = document.querySelector('[data-plot="task-path"]');
       return p && Number(p.dataset.points) > 10 && Number(p.dataset.refPoints) > 10 && p.dataset.guides === '2';

@@ -81,7 +81,7 @@ export class WebGLArmRenderer implements ArmRenderer {
     }
     const c = themeColors();
     this.ghostMat.color.set(c.ref);
-    this.jointMat.color.set(c.fg);
+    this.jointMat.color.set(c.axis);
     this.wallMat.color.set(c.kinds.gain);
     this.wallEdgeMat.color.set(c.kinds.gain);
     (this.target.material as THREE_NS.MeshBasicMaterial).color.set(c.ref);
@@ -89,7 +89,7 @@ export class WebGLArmRenderer implements ArmRenderer {
     // links and joints of the measured pose
     const pts = f.measured;
     this.pool(this.links, Math.max(0, pts.length - 1), () => new T.Mesh(new T.CylinderGeometry(0.014, 0.014, 1, 14), this.linkMat));
-    this.pool(this.joints, pts.length, () => new T.Mesh(new T.SphereGeometry(0.02, 14, 10), this.jointMat));
+    this.pool(this.joints, pts.length, () => new T.Mesh(new T.SphereGeometry(0.011, 14, 10), this.jointMat));
     const yAxis = new T.Vector3(0, 1, 0);
     for (let i = 0; i + 1 < pts.length; i++) {
       const a = v(pts[i]);
@@ -134,7 +134,7 @@ export class WebGLArmRenderer implements ArmRenderer {
       const len = dir.length();
       this.arrow.position.copy(v(f.force.from));
       this.arrow.setDirection(dir.normalize());
-      this.arrow.setLength(len, Math.min(0.04, len * 0.35), Math.min(0.025, len * 0.25));
+      this.arrow.setLength(len, Math.min(0.05, len * 0.4), Math.min(0.035, len * 0.3));
     }
     // the camera: orthographic, fitted around the frame as the 2D view is
     const all = framePoints(f);

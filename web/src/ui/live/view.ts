@@ -428,7 +428,7 @@ export class LiveView {
     this.plots.setDefs(shown);
     if (sc && scen !== this.armScenario) {
       this.armScenario = scen;
-      void this.arm.setScenario(sc.plant, sc.dof, sc.walls ?? []).then(() => (this.plots.probe = this.arm.channels.length ? { channels: this.arm.channels, t: null } : null));
+      void this.arm.setScenario(sc.plant, sc.dof, sc.walls ?? []).then(() => this.plots.setProbe(this.arm.channels));
     }
     this.plots.setCursor(null);
     this.chooser.set(this.choice, { defaults, shown, channels: infos, suggestions });

@@ -151,6 +151,12 @@ export class PlotGroup {
     for (const p of this.time) if (p.drawn) p.u.redraw(false, false);
   }
 
+  /** The channels read at the replay time with each frame (the arm view's), or none; read at once. */
+  setProbe(channels: string[]): void {
+    this.probe = channels.length ? { channels, t: this.cursorT } : null;
+    this.dirty = true;
+  }
+
   /** The replay time: drawn as a line on the plots, and where the probe reads. */
   setCursor(t: number | null): void {
     this.cursorT = t;
