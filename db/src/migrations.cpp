@@ -136,9 +136,45 @@ ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
 )sql"},
+    // Teaching-lab exercises: attempts (runs started for a task) and
+    // submissions with their grades (db/src/exercises.cpp).
+    Migration{"0011-exercises", R"sql(
+CREATE TABLE exercise_attempts (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  exercise_hash TEXT NOT NULL,
+  created_at TEXT NOT NULL
+);
+CREATE INDEX exercise_attempts_by_task ON exercise_attempts(exercise, task);
+CREATE TABLE exercise_submissions (
+  id INTEGER PRIMARY KEY,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  user_id INTEGER NOT NULL DEFAULT 0,
+  student TEXT NOT NULL,
+  class TEXT NOT NULL DEFAULT '',
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  answers TEXT NOT NULL DEFAULT '{}',
+  submitted_at TEXT NOT NULL,
+  late INTEGER NOT NULL DEFAULT 0,
+  exercise_hash TEXT NOT NULL,
+  grade TEXT NOT NULL,
+  points REAL NOT NULL,
+  max_points REAL NOT NULL,
+  passed INTEGER NOT NULL,
+  pending INTEGER NOT NULL,
+  override_points REAL,
+  override_comment TEXT NOT NULL DEFAULT '',
+  override_by TEXT NOT NULL DEFAULT '',
+  override_at TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX exercise_submissions_by_student ON exercise_submissions(exercise, task, user_id, student);
+CREATE INDEX exercise_submissions_by_class ON exercise_submissions(class);
+)sql"},
     // How a run was asked for, so that "Run again" repeats it: on the nominal model
     // (ideal) or not, and the preset entry (variant) its gains came from.
-    Migration{"0007-run-ideal-variant", R"sql(
+    Migration{"0012-run-ideal-variant", R"sql(
 ALTER TABLE runs ADD COLUMN ideal INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE runs ADD COLUMN variant TEXT NOT NULL DEFAULT '';
 )sql"},
@@ -146,7 +182,7 @@ ALTER TABLE runs ADD COLUMN variant TEXT NOT NULL DEFAULT '';
     // axis 3"), and the space and units of rows stored before 0006-metric-units: the entries
     // past the run's joints are task axes (m, N); a joint named y (the cart) is in m and N,
     // the others in rad and N·m (lab::runJson's rule).
-    Migration{"0008-metric-space-index", R"sql(
+    Migration{"0013-metric-space-index", R"sql(
 ALTER TABLE metrics ADD COLUMN space_index INTEGER NOT NULL DEFAULT 0;
 UPDATE metrics SET space = 'task', unit = 'm', effort_unit = 'N'
   WHERE space = '' AND joint >= (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id);
