@@ -172,6 +172,26 @@ CREATE TABLE exercise_submissions (
 CREATE INDEX exercise_submissions_by_student ON exercise_submissions(exercise, task, user_id, student);
 CREATE INDEX exercise_submissions_by_class ON exercise_submissions(class);
 )sql"},
+    // How a run was asked for, so that "Run again" repeats it: on the nominal model
+    // (ideal) or not, and the preset entry (variant) its gains came from.
+    Migration{"0012-run-ideal-variant", R"sql(
+ALTER TABLE runs ADD COLUMN ideal INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE runs ADD COLUMN variant TEXT NOT NULL DEFAULT '';
+)sql"},
+    // Each metric entry's index within its space (the history sorts by "joint 2" or "task
+    // axis 3"), and the space and units of rows stored before 0006-metric-units: the entries
+    // past the run's joints are task axes (m, N); a joint named y (the cart) is in m and N,
+    // the others in rad and N·m (lab::runJson's rule).
+    Migration{"0013-metric-space-index", R"sql(
+ALTER TABLE metrics ADD COLUMN space_index INTEGER NOT NULL DEFAULT 0;
+UPDATE metrics SET space = 'task', unit = 'm', effort_unit = 'N'
+  WHERE space = '' AND joint >= (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id);
+UPDATE metrics SET space = 'joint', unit = CASE WHEN joint_name = 'y' THEN 'm' ELSE 'rad' END,
+  effort_unit = CASE WHEN joint_name = 'y' THEN 'N' ELSE 'N·m' END
+  WHERE space = '';
+UPDATE metrics SET space_index = CASE WHEN space = 'task'
+  THEN joint - (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id) ELSE joint END;
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.
