@@ -67,8 +67,10 @@ class Commands {
 void registerCatalogueCommands(CLI::App& app, Context& ctx, Commands& commands);  // scenarios, controllers
 void registerRunCommands(CLI::App& app, Context& ctx, Commands& commands);        // run, compare
 void registerHardwareCommands(CLI::App& app, Context& ctx, Commands& commands);   // hw ...
+void registerReportCommands(CLI::App& app, Context& ctx, Commands& commands);     // report, metrics
 void registerUsersCommands(CLI::App& app, Context& ctx, Commands& commands);      // users ...
 void registerStudyCommands(CLI::App& app, Context& ctx, Commands& commands);      // study run|export|list|submit|status|gather
 void registerTuneCommands(CLI::App& app, Context& ctx, Commands& commands);       // tune
+void registerExerciseCommands(CLI::App& app, Context& ctx, Commands& commands);   // exercises [show|check]
 
 }  // namespace rl::cli

@@ -6,9 +6,11 @@
 //   labctl run SCENARIO [--controller ID] [--set NAME=VALUE]... [--duration S] [--seed N] [--csv FILE] [--json]
 //   labctl compare SCENARIO [--json]
 //   labctl hw scan|emulate|calibrate ...   (the hardware layer; see hardware/commands.hpp)
+//   labctl report RUN_ID... --db FILE [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter]
 //   labctl users add|list|passwd|remove|import|init ...   (accounts in labd's database; cli/cmd_users.cpp)
 //   labctl study run FILE [--jobs N] [--db FILE] [--shard i/N] | export | list | submit | status | gather
 //   labctl tune FILE [--jobs N] [--db FILE] [--json]
+//   labctl exercises [--json] | exercises show ID | exercises check ID|--all [--json]
 //
 // Exit codes: 0 success, 2 bad input (unknown names, out-of-range values),
 // 3 a run diverged, 1 anything else.
@@ -27,9 +29,11 @@ int main(int argc, char** argv) {
   registerCatalogueCommands(app, ctx, commands);
   registerRunCommands(app, ctx, commands);
   registerHardwareCommands(app, ctx, commands);
+  registerReportCommands(app, ctx, commands);
   registerUsersCommands(app, ctx, commands);
   registerStudyCommands(app, ctx, commands);
   registerTuneCommands(app, ctx, commands);
+  registerExerciseCommands(app, ctx, commands);
 
   try {
     app.parse(argc, argv);

@@ -27,8 +27,10 @@
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/arm_schedule.hpp"
 #include "robustlab/server/camera.hpp"
+#include "robustlab/server/exercise_service.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
+#include "robustlab/server/pdf.hpp"
 #include "robustlab/server/run_manager.hpp"
 
 #include <CLI/CLI.hpp>
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
   std::string dbPath = "data/robustlab.db";
   std::string webDir;
   std::string scenarioDir;
+  std::string exerciseDir;
   int idleSeconds = 30;
   std::string hardwarePort;
   std::string armConfig = hw::defaultArmConfigPath();
@@ -72,6 +75,8 @@ int main(int argc, char** argv) {
   app.add_option("--allow-host", opt.allowedHosts,
                  "extra Host name that reaches labd (DNS name, reverse proxy): NAME or NAME:PORT; repeatable");
   app.add_option("--scenarios", scenarioDir, "directory of scenario presets (default: the shipped ones)");
+  app.add_option("--exercises", exerciseDir,
+                 "directory of exercises (default: $ROBUSTLAB_EXERCISES or the shipped ones; 'none': serve none)");
   app.add_option("--threads", opt.threads, "I/O threads")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--workers", opt.workers, "worker threads (database, exports, reports)")
       ->check(CLI::Range(1, 64))
@@ -113,10 +118,15 @@ int main(int argc, char** argv) {
   app.add_option("--min-free-disk", minFreeDiskMiB, "MiB of free disk below which new runs are refused")
       ->capture_default_str();
   bool printRoutes = false, printPermissions = false;
+  int pdfTimeoutSeconds = 90;
+  app.add_option("--pdf-timeout", pdfTimeoutSeconds, "seconds Chromium may take to print a PDF report")
+      ->check(CLI::Range(5, 3600))
+      ->capture_default_str();
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   app.add_flag("--print-permissions", printPermissions,
                "print the permission table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
+  server::setDefaultPdfTimeout(std::chrono::seconds(pdfTimeoutSeconds));
   if (printRoutes) {
     std::cout << server::routesMarkdown();
     return 0;
@@ -173,8 +183,21 @@ int main(int argc, char** argv) {
     server::Limits limits;
     limits.memoryBudget = static_cast<std::size_t>(memoryBudgetMiB) << 20;
     limits.minFreeDisk = static_cast<unsigned long long>(minFreeDiskMiB) << 20;
+    // The exercises, validated now: a file that does not fit stops labd with its error. They
+    // outlive the run manager: a run of a task points to the task's preset.
+    std::unique_ptr<server::ExerciseService> exerciseService;
+    if (exerciseDir != "none") {
+      const std::filesystem::path dir = exerciseDir.empty() ? exercises::defaultExerciseDir() : std::filesystem::path(exerciseDir);
+      if (std::filesystem::is_directory(dir)) {
+        exerciseService = std::make_unique<server::ExerciseService>(lib, dir);
+      } else if (!exerciseDir.empty()) {
+        std::cerr << "labd: --exercises '" << exerciseDir << "' is not a directory\n";
+        return 2;
+      }
+    }
     server::RunManager runs(database, limits);
     server::Api api(lib, runs, database, web, hardware.get());
+    api.services().exercises = exerciseService.get();
     server::Access guard(api.services(), access);
     guard.install(api);
     server::ArmSchedule schedule(api.services(), guard, policy);

@@ -36,10 +36,14 @@ set_tests_properties(labctl_cli PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CM
 # labctl users end to end (accounts in a fresh database).
 add_test(NAME labctl_users COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -DWORK=${CMAKE_BINARY_DIR}/cli-users-test
          -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_users.cmake)
+# Plain user-facing words in the catalogue the CLI, the API and the reports show.
+add_test(NAME labctl_wording COMMAND ${CMAKE_COMMAND} -DLABCTL=$<TARGET_FILE:labctl> -P ${CMAKE_CURRENT_SOURCE_DIR}/labctl_wording.cmake)
+set_tests_properties(labctl_wording PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
 robustlab_test(test_alloc SOURCES test_alloc.cpp LIBS robustlab_lab)
 add_subdirectory(hardware)
 add_subdirectory(db)
 add_subdirectory(cool)
+add_subdirectory(reports)
 robustlab_test(test_servo_plant SOURCES test_servo_plant.cpp LIBS robustlab_lab)
 
 # The dashboard: unit tests (vitest) and, once labd is built, the end-to-end
@@ -59,6 +63,7 @@ if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json)
 endif()
 add_subdirectory(server)
 add_subdirectory(studies)
+add_subdirectory(exercises)
 
 # docs/reproduction's generated tables against what `labctl compare --markdown` prints now
 # (issue 17 #7). All presets: about 30 s on the 2-core machine.

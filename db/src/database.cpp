@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <map>
 
 namespace rl::db {
 
@@ -40,7 +41,7 @@ std::string jsonText(const json& j) { return j.dump(-1, ' ', false, json::error_
 
 constexpr const char* kSummaryColumns =
     "id, scenario, controller, status, mode, speed, seed, duration, ts, created_at, ended_at, t_end, steps, cause, "
-    "rows, channels, joints, conditions, backend, COALESCE(owner_id, 0), owner, class, shared";
+    "rows, channels, joints, conditions, backend, ideal, variant, COALESCE(owner_id, 0), owner, class, shared";
 
 RunRecord readSummary(Stmt& s) {
   RunRecord r;
@@ -63,10 +64,12 @@ RunRecord readSummary(Stmt& s) {
   r.joints = json::parse(s.text(16), nullptr, false);
   r.conditions = json::parse(s.text(17), nullptr, false);
   r.backend = s.text(18);
-  r.ownerId = s.i64(19);
-  r.owner = s.text(20);
-  r.className = s.text(21);
-  r.shared = s.i64(22) != 0;
+  r.ideal = s.i64(19) != 0;
+  r.variant = s.text(20);
+  r.ownerId = s.i64(21);
+  r.owner = s.text(22);
+  r.className = s.text(23);
+  r.shared = s.i64(24) != 0;
   return r;
 }
 
@@ -137,14 +140,14 @@ long long Database::createRun(const RunRecord& r) {
   Transaction tx(writer_);
   Stmt s(writer_,
          "INSERT INTO runs (scenario, controller, status, mode, speed, seed, duration, ts, created_at, channels, joints, "
-         "conditions, backend, owner_id, owner, class, shared) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+         "conditions, backend, ideal, variant, owner_id, owner, class, shared) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.scenario).bind(2, r.controller).bind(3, std::string("running")).bind(4, r.mode).bind(5, r.speed);
   s.bind(6, static_cast<long long>(r.seed)).bind(7, r.duration).bind(8, r.Ts).bind(9, r.createdAt);
   s.bind(10, jsonText(r.channels)).bind(11, jsonText(r.joints)).bind(12, jsonText(r.conditions));
-  s.bind(13, r.backend);
-  if (r.ownerId > 0) s.bind(14, r.ownerId);
-  else s.bindNull(14);
-  s.bind(15, r.owner).bind(16, r.className).bind(17, r.shared ? 1 : 0);
+  s.bind(13, r.backend).bind(14, static_cast<long long>(r.ideal)).bind(15, r.variant);
+  if (r.ownerId > 0) s.bind(16, r.ownerId);
+  else s.bindNull(16);
+  s.bind(17, r.owner).bind(18, r.className).bind(19, r.shared ? 1 : 0);
   s.run();
   const long long id = sqlite3_last_insert_rowid(writer_);
   Stmt p(writer_, "INSERT INTO params (run_id, name, value) VALUES (?,?,?)");
@@ -200,19 +203,22 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
   writeEvents(writer_, r);
   if (r.metrics.is_array()) {
     Stmt s(writer_,
-           "INSERT OR REPLACE INTO metrics (run_id, joint, joint_name, metric, value, reason, space, unit, effort_unit) "
-           "VALUES (?,?,?,?,?,?,?,?,?)");
+           "INSERT OR REPLACE INTO metrics (run_id, joint, joint_name, metric, value, reason, space, unit, effort_unit, "
+           "space_index) VALUES (?,?,?,?,?,?,?,?,?,?)");
     long long joint = 0;
+    std::map<std::string, long long> inSpace;  // index of the entry within its space
     for (const auto& j : r.metrics) {
       const json& values = j.at("metrics");
       const json reasons = j.value("reasons", json::object());
+      const std::string space = j.value("space", std::string("joint"));
+      const long long index = inSpace[space]++;
       for (const auto& [name, v] : values.items()) {
         s.bind(1, r.id).bind(2, joint).bind(3, j.value("name", std::string())).bind(4, name);
         if (v.is_number()) s.bind(5, v.get<double>());
         else s.bindNull(5);
         s.bind(6, reasons.value(name, std::string()));
-        s.bind(7, j.value("space", std::string())).bind(8, j.value("unit", std::string()));
-        s.bind(9, j.value("effort_unit", std::string()));
+        s.bind(7, space).bind(8, j.value("unit", std::string())).bind(9, j.value("effort_unit", std::string()));
+        s.bind(10, index);
         s.run();
       }
       ++joint;

@@ -10,6 +10,7 @@ Response getHealth(ApiServices& svc, RouteContext& ctx);
 Response getScenarios(ApiServices& svc, RouteContext& ctx);
 Response getControllers(ApiServices& svc, RouteContext& ctx);
 Response postConditions(ApiServices& svc, RouteContext& ctx);
+Response getMetricDefinitions(ApiServices& svc, RouteContext& ctx);
 
 // handlers_runs.cpp
 Response postRun(ApiServices& svc, RouteContext& ctx);
@@ -29,7 +30,10 @@ Response getCompare(ApiServices& svc, RouteContext& ctx);
 
 // handlers_reports.cpp
 Response getRunReport(ApiServices& svc, RouteContext& ctx);
+Response getRunReportPdf(ApiServices& svc, RouteContext& ctx);
+Response getRunMat(ApiServices& svc, RouteContext& ctx);
 Response getCompareReport(ApiServices& svc, RouteContext& ctx);
+Response getCompareReportPdf(ApiServices& svc, RouteContext& ctx);
 
 // handlers_hardware.cpp
 Response getHardware(ApiServices& svc, RouteContext& ctx);
@@ -80,6 +84,19 @@ Response getHistory(ApiServices& svc, RouteContext& ctx);
 Response getRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response putRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response getRobot(ApiServices& svc, RouteContext& ctx);
+
+// handlers_exercises.cpp
+Response getExercises(ApiServices& svc, RouteContext& ctx);
+Response getExercise(ApiServices& svc, RouteContext& ctx);
+Response postExerciseRun(ApiServices& svc, RouteContext& ctx);
+Response postSubmission(ApiServices& svc, RouteContext& ctx);
+Response listExerciseSubmissions(ApiServices& svc, RouteContext& ctx);
+Response getSubmission(ApiServices& svc, RouteContext& ctx);
+Response patchSubmission(ApiServices& svc, RouteContext& ctx);
+Response postRegrade(ApiServices& svc, RouteContext& ctx);
+Response getExercisePreview(ApiServices& svc, RouteContext& ctx);
+Response getClassGrades(ApiServices& svc, RouteContext& ctx);
+Response getClassGradesCsv(ApiServices& svc, RouteContext& ctx);
 
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);

@@ -1,28 +1,126 @@
-// Self-contained HTML reports of a run and of several runs (server/src/report.cpp).
+// Reports of a run and of several runs (server/src/report/): HTML, PDF and
+// MATLAB. The author's notes are the run's annotations (PUT /api/runs/{id}/annotations).
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
+#include "robustlab/db/history.hpp"
+#include "robustlab/server/mat_export.hpp"
+#include "robustlab/server/pdf.hpp"
 #include "robustlab/server/report.hpp"
 
 namespace rl::server {
 
-Response getRunReport(ApiServices& svc, RouteContext& ctx) {
-  const long long id = ctx.idParam();
-  auto d = runData(svc, id, true);
+using nlohmann::json;
+
+namespace {
+
+ReportOptions reportOptions(const RouteContext& ctx) {
+  ReportOptions opt;
+  if (auto it = ctx.query.find("paper"); it != ctx.query.end() && !it->second.empty()) {
+    const auto p = parsePaper(it->second);
+    if (!p) throw ApiError(400, "bad_request", "paper='" + it->second + "' is not a paper size; allowed: a4, letter",
+                           {"a4", "letter"});
+    opt.paper = *p;
+  }
+  return opt;
+}
+
+// The run's detail for a report: the record plus its tags and notes.
+json reportDetail(ApiServices& svc, const RunData& d) {
+  json j = detailJson(d.record);
+  const auto a = db::getAnnotations(svc.db, d.record.id);
+  if (!a.notes.empty()) j["report_notes"] = a.notes;
+  if (!a.tags.empty()) j["tags"] = a.tags;
+  return j;
+}
+
+Response withBody(std::string type, std::string body) {
   Response r;
-  r.contentType = "text/html; charset=utf-8";
-  r.body = runReportHtml({detailJson(d.record), &d.series()}, svc.lib.find(d.record.scenario));
+  r.contentType = std::move(type);
+  r.body = std::move(body);
   return r;
 }
 
-Response getCompareReport(ApiServices& svc, RouteContext& ctx) {
-  const auto data = compareRuns(svc, ctx);
-  std::vector<ReportRun> rr;
-  for (const auto& d : data) rr.push_back({detailJson(d.record), &d.series()});
-  Response r;
-  r.contentType = "text/html; charset=utf-8";
-  r.body = compareReportHtml(rr, svc.lib.find(data.front().record.scenario));
+Response attachment(Response r, const std::string& filename) {
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + filename + "\"");
   return r;
+}
+
+Response pdfResponse(const std::string& html, const std::string& filename) {
+  try {
+    // A request waits a moment for one of the two printers, never its whole timeout on a worker.
+    PdfOptions opt;
+    opt.turnWait = std::chrono::seconds(3);
+    return attachment(withBody("application/pdf", htmlToPdf(html, opt)), filename);
+  } catch (const PdfError& e) {
+    switch (e.kind()) {
+      case PdfError::Kind::unavailable: throw ApiError(503, "pdf_unavailable", e.what());
+      case PdfError::Kind::busy: throw ApiError(503, "pdf_busy", e.what());
+      case PdfError::Kind::timeout: throw ApiError(503, "pdf_timeout", e.what());
+      case PdfError::Kind::failed: break;
+    }
+    throw ApiError(500, "pdf_failed", e.what());
+  }
+}
+
+std::vector<ReportRun> compareInput(ApiServices& svc, RouteContext& ctx, std::vector<RunData>& data) {
+  data = compareRuns(svc, ctx);
+  if (data.size() < 2)
+    throw ApiError(400, "out_of_range", "a comparison report needs 2 to 8 runs; got " + std::to_string(data.size()));
+  std::vector<ReportRun> rr;
+  for (const auto& d : data) rr.push_back({reportDetail(svc, d), &d.series(), d.rows()});
+  return rr;
+}
+
+std::string idsText(const std::vector<RunData>& data) {
+  std::string s;
+  for (const auto& d : data) {
+    if (!s.empty()) s += '-';
+    s += std::to_string(d.record.id);
+  }
+  return s;
+}
+
+}  // namespace
+
+Response getRunReport(ApiServices& svc, RouteContext& ctx) {
+  const auto opt = reportOptions(ctx);
+  auto d = runData(svc, ctx.idParam(), true);
+  return withBody("text/html; charset=utf-8",
+                  runReportHtml({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt));
+}
+
+Response getRunReportPdf(ApiServices& svc, RouteContext& ctx) {
+  const auto opt = reportOptions(ctx);
+  auto d = runData(svc, ctx.idParam(), true);
+  const auto html = runReportHtml({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt);
+  return pdfResponse(html, "run-" + std::to_string(d.record.id) + "-report.pdf");
+}
+
+Response getRunMat(ApiServices& svc, RouteContext& ctx) {
+  auto d = runData(svc, ctx.idParam(), true);
+  try {
+    return attachment(withBody("application/x-matlab-data",
+                               runMatBytes({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario))),
+                      "run-" + std::to_string(d.record.id) + ".mat");
+  } catch (const std::runtime_error& e) {
+    throw ApiError(500, "export_failed", e.what());
+  }
+}
+
+Response getCompareReport(ApiServices& svc, RouteContext& ctx) {
+  const auto opt = reportOptions(ctx);
+  std::vector<RunData> data;
+  const auto rr = compareInput(svc, ctx, data);
+  return withBody("text/html; charset=utf-8", compareReportHtml(rr, [&](const std::string& id) { return svc.lib.find(id); }, opt));
+}
+
+Response getCompareReportPdf(ApiServices& svc, RouteContext& ctx) {
+  const auto opt = reportOptions(ctx);
+  std::vector<RunData> data;
+  const auto rr = compareInput(svc, ctx, data);
+  const auto html = compareReportHtml(rr, [&](const std::string& id) { return svc.lib.find(id); }, opt);
+  return pdfResponse(html, "compare-" + idsText(data) + ".pdf");
 }
 
 }  // namespace rl::server

@@ -54,6 +54,7 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
     opt.idealPlant = body["ideal"].get<bool>();
   }
   db::RunRecord meta;
+  meta.ideal = opt.idealPlant;
   // The run belongs to the asker (and their class); "shared": true shows it to everyone signed in.
   if (ctx.principal.signedIn()) {
     meta.ownerId = ctx.principal.id;

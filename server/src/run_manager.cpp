@@ -58,6 +58,8 @@ sim::PlantStepResult BorrowedPlant::step(sim::CVecRef tau) noexcept {
 json summaryJson(const db::RunRecord& r) {
   return {{"id", r.id},
           {"backend", r.backend},
+          {"ideal", r.ideal},
+          {"variant", r.variant},
           {"scenario", r.scenario},
           {"controller", r.controller},
           {"status", r.status},
@@ -74,6 +76,13 @@ json summaryJson(const db::RunRecord& r) {
           {"owner", r.owner.empty() ? json() : json(r.owner)},
           {"class", r.className.empty() ? json() : json(r.className)},
           {"shared", r.shared}};
+}
+
+json storedMetrics(const json& doc) {
+  // One entry per joint, then (task-space runs) per axis; each names its space and units.
+  json m = doc.at("joints");
+  for (const auto& axis : doc.value("axes", json::array())) m.push_back(axis);
+  return m;
 }
 
 json detailJson(const db::RunRecord& r) {
@@ -221,6 +230,7 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
   meta.duration = experiment.duration;
   meta.seed = experiment.seed;
   meta.controller = experiment.controllerId;
+  meta.variant = experiment.variant;
   meta.createdAt = db::isoNow();
   meta.channels = channelsJson(channels);
   meta.joints = experiment.scenario ? json(experiment.scenario->jointNames) : json(experiment.plant->jointNames());
@@ -318,9 +328,7 @@ void RunManager::finalize(LiveRun& r) {
   f.cause = run.end().cause;
   f.rows = static_cast<long long>(run.recorder().published());
   f.events = doc.at("events");
-  // One entry per joint, then (task-space runs) per axis; each names its space and units.
-  f.metrics = doc.at("joints");
-  for (const auto& axis : doc.value("axes", json::array())) f.metrics.push_back(axis);
+  f.metrics = storedMetrics(doc);
   r.final_ = std::move(f);
   r.ended_.store(true, std::memory_order_release);
 }

@@ -106,12 +106,20 @@ export interface SlotsAnswer {
   you: { book: boolean; manage: boolean };
 }
 
+/** A4 everywhere but where Letter is the norm. */
+export function paperSize(lang: string = typeof navigator === 'undefined' ? '' : navigator.language): 'a4' | 'letter' {
+  return /^(en-(US|CA)|es-(MX|US)|fr-CA)$/i.test(lang) ? 'letter' : 'a4';
+}
+
 export const links = {
   auditCsv: () => '/api/audit.csv',
   csv: (id: number) => `/api/runs/${id}/export.csv`,
   json: (id: number) => `/api/runs/${id}/export.json`,
+  mat: (id: number) => `/api/runs/${id}/export.mat`,
   report: (id: number) => `/api/runs/${id}/report.html`,
+  pdf: (id: number, paper = paperSize()) => `/api/runs/${id}/report.pdf?paper=${paper}`,
   compareReport: (ids: number[]) => `/api/compare/report.html?ids=${ids.join(',')}`,
+  comparePdf: (ids: number[], paper = paperSize()) => `/api/compare/report.pdf?ids=${ids.join(',')}&paper=${paper}`,
 };
 
 export function wsUrl(id: number): string {

@@ -3,6 +3,7 @@
 import { AuditView } from '../ui/audit';
 import { BookingsView } from '../ui/bookings';
 import { CompareView } from '../ui/compare';
+import { ExercisesView } from '../ui/exercises';
 import { HistoryView } from '../ui/history';
 import { LiveView } from '../ui/live/view';
 import { SignInView } from '../ui/signin';
@@ -25,6 +26,7 @@ export function makeViews(): Views {
   const signin = new SignInView();
   const bookings = new BookingsView();
   const audit = new AuditView();
+  const exercises = new ExercisesView();
   history.onOpen = (id) => navigate(`#/run/${id}`);
   history.onCompare = (ids) => navigate(`#/compare?ids=${ids.join(',')}`);
   const table: ViewModule[] = [
@@ -57,6 +59,7 @@ export function makeViews(): Views {
     { id: 'bookings', label: 'Bookings', el: bookings.el, show: () => bookings.load() },
     { id: 'audit', label: 'Audit', el: audit.el, show: () => audit.load() },
     { id: 'signin', el: signin.el, show: (m) => signin.show(m.query.get('next')) },
+    { id: 'exercises', label: 'Exercises', el: exercises.el, show: (m) => exercises.show(m.parts) },
   ];
   return { live, history, compare, signin, bookings, audit, table };
 }

@@ -4,7 +4,8 @@
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
 //   events  — gain changes applied during the run (t, name, old, new)
-//   metrics — per joint and metric: value or the reason it is undefined
+//   metrics — per joint (then task axis) and metric: value or the reason it is
+//             undefined, with the entry's space (joint | task) and units
 //   series  — the samples, per channel in compressed chunks (db/series.hpp)
 //
 // A run row is inserted with status "running" when the run starts; while it
@@ -39,7 +40,9 @@ struct RunRecord {
   long long id = 0;
   std::string scenario, controller, status = "running", mode = "realtime";
   std::string backend = "sim";                 // "sim" or "hardware"
-  // Who it belongs to (migration 0009-run-owner): the owner's user id (0: the
+  bool ideal = false;                          // ran on the nominal model (RunOptions::idealPlant)
+  std::string variant;                         // the preset entry its gains came from ("" if none)
+  // Who it belongs to (migration 0016-run-owner): the owner's user id (0: the
   // single-user mode or a run from before accounts) and name, their class, and
   // whether it is shared with everyone signed in.
   long long ownerId = 0;
@@ -57,7 +60,7 @@ struct RunRecord {
   nlohmann::json conditions = nlohmann::json::array();  // of the starting gains
   nlohmann::json params = nlohmann::json::object();     // starting gains {name: [values]}
   nlohmann::json events = nlohmann::json::array();      // [{t, name, old, new}]
-  nlohmann::json metrics;                               // [{name, metrics, reasons}] or null
+  nlohmann::json metrics;  // [{name, space, unit, effort_unit, metrics, reasons}] or null
 };
 
 // Which runs a reader may see (from the server's permission table): every run,

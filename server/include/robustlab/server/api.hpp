@@ -21,6 +21,9 @@
 namespace rl::hw {
 class HardwareBackend;
 }
+namespace rl::server {
+class ExerciseService;
+}
 
 namespace rl::server {
 
@@ -38,6 +41,7 @@ struct ApiServices {
   Access* access = nullptr;  // accounts, sessions, the calendar (access.hpp); null: no accounts
   ArmSchedule* schedule = nullptr;  // hardware sessions (arm_schedule.hpp); null: no rules beyond the table
   CameraRelay* camera = nullptr;    // `labd --camera URL` (camera.hpp); null: no camera
+  ExerciseService* exercises = nullptr;  // `labd --exercises` (exercise_service.hpp); null: none
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
