@@ -126,6 +126,8 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // Per-axis (task-space) metrics of study runs (db/src/studies.cpp).
+    Migration{"0006-study-axis-metrics", "ALTER TABLE study_runs ADD COLUMN axis_metrics TEXT NOT NULL DEFAULT '{}';"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

@@ -33,7 +33,7 @@ StudyRecord readStudy(Stmt& s) {
 
 constexpr const char* kRunColumns =
     "idx, point, plant, seed, status, t_end, steps, cause, params, plant_values, conditions_hold, feasible, "
-    "violations, objective, objectives, metrics, run_id";
+    "violations, objective, objectives, metrics, run_id, axis_metrics";
 
 StudyRunRecord readRun(Stmt& s) {
   StudyRunRecord r;
@@ -54,6 +54,7 @@ StudyRunRecord readRun(Stmt& s) {
   r.objectives = json::parse(s.text(14), nullptr, false);
   r.metrics = json::parse(s.text(15), nullptr, false);
   if (!s.isNull(16)) r.runId = s.i64(16);
+  r.axisMetrics = json::parse(s.text(17), nullptr, false);
   return r;
 }
 
@@ -150,7 +151,7 @@ void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> r
   db_.write([&](sqlite3* c) {
     Transaction tx(c);
     Stmt s(c, (std::string(replace ? "INSERT OR REPLACE" : "INSERT OR IGNORE") + " INTO study_runs (study_id, " + kRunColumns +
-               ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")
+               ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")
                   .c_str());
     for (const auto& r : runs) {
       s.bind(1, studyId).bind(2, r.index).bind(3, r.point).bind(4, r.plant).bind(5, static_cast<long long>(r.seed));
@@ -162,6 +163,7 @@ void StudyStore::insertRuns(long long studyId, std::span<const StudyRunRecord> r
       s.bind(16, r.objectives.dump()).bind(17, r.metrics.dump());
       if (r.runId) s.bind(18, *r.runId);
       else s.bindNull(18);
+      s.bind(19, r.axisMetrics.dump());
       s.run();
     }
     Stmt u(c, "UPDATE studies SET updated_at=? WHERE id=?");
@@ -225,6 +227,34 @@ void StudyStore::setStatus(long long studyId, const std::string& status) {
     Stmt s(c, "UPDATE studies SET status=?, updated_at=? WHERE id=?");
     s.bind(1, status).bind(2, isoNow()).bind(3, studyId);
     s.run();
+  });
+}
+
+StudyTally StudyStore::tally(long long studyId) {
+  return db_.read([&](sqlite3* c) {
+    Stmt s(c,
+           "SELECT count(*), coalesce(sum(feasible), 0), coalesce(sum(status = 'diverged'), 0), "
+           "coalesce(sum(status <> 'completed'), 0), coalesce(sum(conditions_hold = 0), 0) "
+           "FROM study_runs WHERE study_id=?");
+    s.bind(1, studyId);
+    StudyTally t;
+    if (s.step()) {
+      t.runs = s.i64(0);
+      t.feasible = s.i64(1);
+      t.diverged = s.i64(2);
+      t.notCompleted = s.i64(3);
+      t.conditionsFail = s.i64(4);
+    }
+    return t;
+  });
+}
+
+int StudyStore::markInterrupted() {
+  return db_.write([&](sqlite3* c) {
+    Stmt s(c, "UPDATE studies SET status='interrupted', updated_at=? WHERE status IN ('running', 'queued')");
+    s.bind(1, isoNow());
+    s.run();
+    return sqlite3_changes(c);
   });
 }
 

@@ -73,6 +73,10 @@ std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::
   return reduce(ref, jointValues(metricsJson(metrics), ref.metric), undefinedValue);
 }
 
+const json& metricsOf(const db::StudyRunRecord& run, const MetricRef& ref) {
+  return ref.axis ? run.axisMetrics : run.metrics;
+}
+
 db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::unique_ptr<lab::Run>* keep,
                                std::vector<ctrl::ConditionResult>* conditionsOut) {
   lab::RunOptions opt;
@@ -102,6 +106,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
   r.params = rq.gainJson;
   r.plantValues = rq.plantJson;
   r.metrics = metricsJson(metrics);
+  if (run->experiment().taskReference) r.axisMetrics = metricsJson(lab::taskMetrics(*run));
   const double duration = run->experiment().duration;
 
   json violations = json::array();
@@ -126,7 +131,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
     }
   }
   for (const auto& b : study.constraints.metrics) {
-    const auto v = reduce(b.ref, jointValues(r.metrics, b.ref.metric), defaultUndefined(b.ref.metric, duration));
+    const auto v = reduce(b.ref, jointValues(metricsOf(r, b.ref), b.ref.metric), defaultUndefined(b.ref.metric, duration));
     if (!v) violations.push_back(b.ref.label() + " is undefined");
     else if (b.max && *v > *b.max) violations.push_back(b.ref.label() + " = " + numberText(*v) + " > " + numberText(*b.max));
     else if (b.min && *v < *b.min) violations.push_back(b.ref.label() + " = " + numberText(*v) + " < " + numberText(*b.min));
@@ -138,7 +143,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
     double J = 0;
     bool defined = true;
     for (const auto& o : study.objectives) {
-      const auto v = reduce(o.ref, jointValues(r.metrics, o.ref.metric),
+      const auto v = reduce(o.ref, jointValues(metricsOf(r, o.ref), o.ref.metric),
                             o.undefinedValue ? o.undefinedValue : defaultUndefined(o.ref.metric, duration));
       if (v && std::isfinite(*v)) {
         r.objectives.push_back(*v);

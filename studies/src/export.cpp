@@ -26,10 +26,16 @@ std::string num(const json& v) { return v.is_number() ? lab::formatNumber(v.get<
 std::vector<std::string> objectiveLabels(const json& spec) {
   std::vector<std::string> out;
   if (!spec.contains("objectives") || !spec.at("objectives").is_array()) return out;
+  const auto reduction = [](const std::string& s) { return s == "max" || s == "min" || s == "mean" || s == "sum" || s == "rms"; };
   for (const auto& o : spec.at("objectives")) {
-    std::string joint = "max";
-    if (o.contains("joint")) joint = o.at("joint").is_string() ? o.at("joint").get<std::string>() : o.at("joint").dump();
-    out.push_back(o.value("metric", std::string("?")) + "." + joint);
+    std::string where = "max";
+    if (o.contains("joint")) where = o.at("joint").is_string() ? o.at("joint").get<std::string>() : o.at("joint").dump();
+    if (o.contains("axis")) {
+      // The label of MetricRef: "rmse.z", "rmse.axes.max" (an axis number stays a number here).
+      where = o.at("axis").is_string() ? o.at("axis").get<std::string>() : o.at("axis").dump();
+      if (reduction(where)) where = "axes." + where;
+    }
+    out.push_back(o.value("metric", std::string("?")) + "." + where);
   }
   return out;
 }
@@ -60,18 +66,23 @@ json runJson(const db::StudyRunRecord& r) {
           {"objective", r.objective ? json(*r.objective) : json()},
           {"objectives", r.objectives},
           {"metrics", r.metrics},
+          {"axis_metrics", r.axisMetrics},
           {"run_id", r.runId ? json(*r.runId) : json()}};
 }
 
 void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ostream& out) {
   const auto first = store.runs(study.id, 0, 1);
   std::vector<std::string> gains, plants, metrics;
-  std::size_t joints = 0;
+  std::size_t joints = 0, axes = 0;
   if (!first.empty()) {
     for (const auto& [k, v] : first[0].params.items()) gains.push_back(k);
     for (const auto& [k, v] : first[0].plantValues.items()) plants.push_back(k);
     for (const auto& [k, v] : first[0].metrics.items()) joints = std::max(joints, v.size());
+    for (const auto& [k, v] : first[0].axisMetrics.items()) axes = std::max(axes, v.size());
   }
+  // Task-space presets: the axes' names from the study's preset (x, y, z), else numbers.
+  std::vector<std::string> axisNames;
+  for (std::size_t a = 0; a < axes; ++a) axisNames.push_back(a < 3 ? std::string(1, "xyz"[a]) : std::to_string(a + 1));
   for (const auto& m : lab::metricNames()) metrics.push_back(m);
   const auto objectives = objectiveLabels(study.spec);
   out << "index,point,plant,seed";
@@ -81,6 +92,8 @@ void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ost
   for (const auto& o : objectives) out << "," << csvField(o);
   for (const auto& m : metrics)
     for (std::size_t j = 0; j < joints; ++j) out << "," << m << "." << (j + 1);
+  for (const auto& m : metrics)
+    for (std::size_t a = 0; a < axes; ++a) out << "," << m << "." << axisNames[a];
   out << ",violations\n";
   for (long long off = 0;; off += kPage) {
     const auto page = store.runs(study.id, off, kPage);
@@ -95,6 +108,11 @@ void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ost
       for (const auto& m : metrics)
         for (std::size_t j = 0; j < joints; ++j) {
           const json& v = r.metrics.contains(m) && j < r.metrics.at(m).size() ? r.metrics.at(m)[j] : json();
+          out << "," << num(v);
+        }
+      for (const auto& m : metrics)
+        for (std::size_t a = 0; a < axes; ++a) {
+          const json& v = r.axisMetrics.contains(m) && a < r.axisMetrics.at(m).size() ? r.axisMetrics.at(m)[a] : json();
           out << "," << num(v);
         }
       std::string why;

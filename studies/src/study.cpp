@@ -86,23 +86,62 @@ std::pair<std::string, int> splitJoint(const std::string& key, int dof, const st
   return {key.substr(0, open), j - 1};
 }
 
-MetricRef parseMetricRef(const json& j, int dof, const std::string& where) {
+// The reduction named `s` ("max", …), or nullopt.
+std::optional<MetricRef::Reduce> reduceNamed(const std::string& s) {
+  if (s == "max") return MetricRef::Reduce::max;
+  if (s == "min") return MetricRef::Reduce::min;
+  if (s == "mean") return MetricRef::Reduce::mean;
+  if (s == "sum") return MetricRef::Reduce::sum;
+  if (s == "rms") return MetricRef::Reduce::rms;
+  return std::nullopt;
+}
+
+// {metric, joint} (joint space) or {metric, axis} (task space: presets with a
+// task-space reference, axes by name "x" or number from 1).
+MetricRef parseMetricRef(const json& j, const lab::Scenario& sc, const std::string& where) {
   MetricRef r;
+  const int dof = sc.dof;
   if (!j.contains("metric")) throw StudyError(where + ": missing field 'metric'", lab::metricNames());
   r.metric = text(j, "metric", where);
   const auto& names = lab::metricNames();
   if (std::find(names.begin(), names.end(), r.metric) == names.end())
     throw StudyError(where + ".metric: unknown metric '" + r.metric + "'; allowed: " + join(names), names);
+  const std::vector<std::string> reduces = {"max", "min", "mean", "sum", "rms"};
+  if (j.contains("axis")) {
+    if (j.contains("joint")) throw StudyError(where + ": give 'joint' (joint space) or 'axis' (task space), not both");
+    const auto& axes = sc.axisNames;
+    if (sc.referenceSpace != ctrl::ReferenceSpace::task || axes.empty())
+      throw StudyError(where + ".axis: preset '" + sc.id +
+                       "' has a joint-space reference, so its runs have no task-space metrics; use 'joint'");
+    r.axis = true;
+    std::vector<std::string> allowed = axes;
+    allowed.insert(allowed.end(), reduces.begin(), reduces.end());
+    const json& an = j.at("axis");
+    if (an.is_string()) {
+      const std::string s = an.get<std::string>();
+      if (auto red = reduceNamed(s)) {
+        r.reduce = *red;
+        return r;
+      }
+      const auto it = std::find(axes.begin(), axes.end(), s);
+      if (it == axes.end())
+        throw StudyError(where + ".axis: '" + s + "'; allowed: an axis (" + join(axes) + " or 1 to " +
+                             std::to_string(axes.size()) + ") or " + join(reduces),
+                         allowed);
+      r.reduce = MetricRef::Reduce::joint;
+      r.joint = static_cast<int>(it - axes.begin());
+    } else {
+      r.reduce = MetricRef::Reduce::joint;
+      r.joint = static_cast<int>(integer(an, where + ".axis", 1, static_cast<long long>(axes.size()))) - 1;
+    }
+    r.axisName = axes[static_cast<std::size_t>(r.joint)];
+    return r;
+  }
   if (!j.contains("joint")) return r;
   const json& jn = j.at("joint");
-  const std::vector<std::string> reduces = {"max", "min", "mean", "sum", "rms"};
   if (jn.is_string()) {
     const std::string s = jn.get<std::string>();
-    if (s == "max") r.reduce = MetricRef::Reduce::max;
-    else if (s == "min") r.reduce = MetricRef::Reduce::min;
-    else if (s == "mean") r.reduce = MetricRef::Reduce::mean;
-    else if (s == "sum") r.reduce = MetricRef::Reduce::sum;
-    else if (s == "rms") r.reduce = MetricRef::Reduce::rms;
+    if (auto red = reduceNamed(s)) r.reduce = *red;
     else
       throw StudyError(where + ".joint: '" + s + "'; allowed: a joint number from 1 to " + std::to_string(dof) +
                            " or " + join(reduces),
@@ -139,16 +178,21 @@ const char* toString(Sampling s) {
   return "?";
 }
 
-std::string MetricRef::label() const {
-  switch (reduce) {
-    case Reduce::joint: return metric + "." + std::to_string(joint + 1);
-    case Reduce::max: return metric + ".max";
-    case Reduce::min: return metric + ".min";
-    case Reduce::mean: return metric + ".mean";
-    case Reduce::sum: return metric + ".sum";
-    case Reduce::rms: return metric + ".rms";
+const char* toString(MetricRef::Reduce r) {
+  switch (r) {
+    case MetricRef::Reduce::joint: return "joint";
+    case MetricRef::Reduce::max: return "max";
+    case MetricRef::Reduce::min: return "min";
+    case MetricRef::Reduce::mean: return "mean";
+    case MetricRef::Reduce::sum: return "sum";
+    case MetricRef::Reduce::rms: return "rms";
   }
-  return metric;
+  return "?";
+}
+
+std::string MetricRef::label() const {
+  if (reduce == Reduce::joint) return metric + "." + (axis ? axisName : std::to_string(joint + 1));
+  return metric + (axis ? ".axes." : ".") + toString(reduce);
 }
 
 // ------------------------------------------------------------------ Dimension
@@ -519,9 +563,9 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
     if (!o.is_array()) throw StudyError(where + ".objectives: expected a list of {metric, joint, weight}");
     for (std::size_t i = 0; i < o.size(); ++i) {
       const std::string w = where + ".objectives[" + std::to_string(i) + "]";
-      onlyKeys(o[i], w, {"metric", "joint", "weight", "undefined"});
+      onlyKeys(o[i], w, {"metric", "joint", "axis", "weight", "undefined"});
       Objective ob;
-      ob.ref = parseMetricRef(o[i], s->dof, w);
+      ob.ref = parseMetricRef(o[i], *s, w);
       if (o[i].contains("weight")) ob.weight = number(o[i].at("weight"), w + ".weight");
       if (o[i].contains("undefined")) ob.undefinedValue = number(o[i].at("undefined"), w + ".undefined");
       st.objectives.push_back(ob);
@@ -558,9 +602,9 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
       if (!m.is_array()) throw StudyError(w + ".metrics: expected a list of {metric, joint, min, max}");
       for (std::size_t i = 0; i < m.size(); ++i) {
         const std::string wm = w + ".metrics[" + std::to_string(i) + "]";
-        onlyKeys(m[i], wm, {"metric", "joint", "min", "max"});
+        onlyKeys(m[i], wm, {"metric", "joint", "axis", "min", "max"});
         MetricBound b;
-        b.ref = parseMetricRef(m[i], s->dof, wm);
+        b.ref = parseMetricRef(m[i], *s, wm);
         if (m[i].contains("min")) b.min = number(m[i].at("min"), wm + ".min");
         if (m[i].contains("max")) b.max = number(m[i].at("max"), wm + ".max");
         if (!b.min && !b.max) throw StudyError(wm + ": give 'min', 'max' or both");

@@ -1,5 +1,7 @@
 // Running a study: the same results whatever --jobs or sharding, resumption
 // after an interruption, storage of the requested series, feasibility.
+#include "robustlab/lab/run.hpp"
+#include "robustlab/studies/design.hpp"
 #include "robustlab/studies/export.hpp"
 #include "robustlab/studies/runner.hpp"
 #include "study_test_support.hpp"
@@ -210,6 +212,67 @@ TEST(Runner, ExportsHaveOneRowPerRun) {
   EXPECT_EQ(doc["runs"].size(), 12u);
   EXPECT_EQ(doc["total"], 12);
   EXPECT_EQ(doc["status"], "complete");
+}
+
+// Issue 16: on a task-space preset the runs store per-axis metrics too, and
+// objectives and constraints may name an axis (or reduce over the axes).
+TEST(Runner, TaskSpacePresetsStorePerAxisMetricsThatObjectivesName) {
+  test::TempDir dir;
+  auto j = json::parse(R"({"id": "axes", "scenario": "ch3-impedance", "controller": "absmc_impedance", "duration": 0.2,
+    "design": {"gains": {"W": [5, 10]}},
+    "objectives": [{"metric": "rmse", "axis": "z"}, {"metric": "e_peak", "axis": "max", "weight": 0.5}],
+    "constraints": {"conditions": "none", "metrics": [{"metric": "e_peak", "axis": 1, "max": 1e-9}]}})");
+  const Study study = parseStudy(j, library());
+  EXPECT_EQ(study.objectives[0].ref.label(), "rmse.z");
+  EXPECT_EQ(study.objectives[1].ref.label(), "e_peak.axes.max");
+  EXPECT_EQ(study.constraints.metrics[0].ref.label(), "e_peak.x");
+  db::Database db(dir / "s.db");
+  const auto r = runStudy(study, library(), db, {});
+  ASSERT_TRUE(r.complete);
+  db::StudyStore store(db);
+  const auto rows = store.runs(r.studyId);
+  ASSERT_EQ(rows.size(), 2u);
+  const Design design(study, library().get("ch3-impedance"));
+  for (const auto& row : rows) {
+    ASSERT_EQ(row.axisMetrics.at("rmse").size(), 3u) << row.axisMetrics.dump();
+    EXPECT_EQ(row.metrics.at("rmse").size(), 3u) << "the joints' metrics are kept beside the axes'";
+    // The oracle: the run's own report (lab::runJson's "axes"), from a fresh run of the same index.
+    std::unique_ptr<lab::Run> run;
+    const auto again = evaluateRun(study, requestFor(design, row.index, library().get("ch3-impedance")), &run);
+    const json doc = lab::runJson(*run, lab::runMetrics(*run));
+    ASSERT_EQ(doc.at("axes").size(), 3u);
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_EQ(row.axisMetrics.at("rmse")[a], doc["axes"][a]["metrics"]["rmse"]) << "axis " << a;
+      EXPECT_EQ(row.axisMetrics.at("e_peak")[a], doc["axes"][a]["metrics"]["e_peak"]) << "axis " << a;
+    }
+    const double rz = doc["axes"][2]["metrics"]["rmse"].get<double>();
+    double peak = 0;
+    for (std::size_t a = 0; a < 3; ++a) peak = std::max(peak, doc["axes"][a]["metrics"]["e_peak"].get<double>());
+    ASSERT_EQ(row.objectives.size(), 2u);
+    EXPECT_EQ(row.objectives[0].get<double>(), rz);
+    EXPECT_EQ(row.objectives[1].get<double>(), peak);
+    ASSERT_TRUE(row.objective);
+    EXPECT_DOUBLE_EQ(*row.objective, rz + 0.5 * peak);
+    EXPECT_FALSE(row.feasible);
+    EXPECT_NE(row.violations.dump().find("e_peak.x = "), std::string::npos) << row.violations.dump();
+    EXPECT_EQ(runJson(row)["axis_metrics"], row.axisMetrics);
+  }
+  // Joint-space presets store none.
+  {
+    auto js = smallStudy();
+    js["design"]["samples"] = 1;
+    js["design"].erase("plants");
+    js["design"].erase("seeds");
+    js.erase("series");
+    const auto jr = runStudy(parseStudy(js, library()), library(), db, {});
+    for (const auto& row : store.runs(jr.studyId)) EXPECT_TRUE(row.axisMetrics.empty()) << row.axisMetrics.dump();
+  }
+  std::ostringstream csv;
+  writeStudyCsv(store, *store.get(r.studyId), csv);
+  const std::string header = csv.str().substr(0, csv.str().find('\n'));
+  EXPECT_NE(header.find(",objective,rmse.z,e_peak.axes.max,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",rmse.x,rmse.y,rmse.z,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",rmse.1,rmse.2,rmse.3,"), std::string::npos) << header;
 }
 
 }  // namespace

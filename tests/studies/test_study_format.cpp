@@ -75,6 +75,23 @@ TEST(StudyFormat, UnknownNamesListWhatIsAllowed) {
   EXPECT_NE(errorOf(j).find("is not a condition of smc; allowed:"), std::string::npos) << errorOf(j);
 }
 
+TEST(StudyFormat, TaskAxesAreNamedOnlyWhereThePresetHasThem) {
+  auto j = base();
+  j["objectives"] = json::parse(R"([{"metric": "rmse", "axis": "x"}])");
+  EXPECT_NE(errorOf(j).find("objectives[0].axis: preset 'ch2-regulation' has a joint-space reference"), std::string::npos)
+      << errorOf(j);
+  auto t = json::parse(R"({"id": "t", "scenario": "ch3-impedance", "controller": "absmc_impedance",
+                          "design": {"gains": {"W": [5, 10]}}, "objectives": [{"metric": "rmse", "axis": "w"}]})");
+  EXPECT_NE(errorOf(t).find("axis: 'w'; allowed: an axis (x, y, z or 1 to 3) or max, min"), std::string::npos) << errorOf(t);
+  t["objectives"] = json::parse(R"([{"metric": "rmse", "axis": 4}])");
+  EXPECT_NE(errorOf(t).find("axis"), std::string::npos) << errorOf(t);
+  t["objectives"] = json::parse(R"([{"metric": "rmse", "axis": "z", "joint": 1}])");
+  EXPECT_NE(errorOf(t).find("give 'joint' (joint space) or 'axis' (task space), not both"), std::string::npos) << errorOf(t);
+  t["objectives"] = json::parse(R"([{"metric": "rmse", "axis": "z"}])");
+  t["constraints"] = json::parse(R"({"metrics": [{"metric": "e_peak", "axis": "max", "max": 0.01}]})");
+  EXPECT_EQ(errorOf(t), "");
+}
+
 TEST(StudyFormat, RangesAreCheckedAgainstTheDeclaredParameters) {
   auto j = base();
   j["design"]["gains"]["k"] = {{"min", -5}, {"max", 20}, {"steps", 3}};

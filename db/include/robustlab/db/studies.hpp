@@ -47,7 +47,17 @@ struct StudyRunRecord {
   std::optional<double> objective;                     // weighted objective, null if undefined
   nlohmann::json objectives = nlohmann::json::array();  // each objective's value (null if undefined)
   nlohmann::json metrics = nlohmann::json::object();    // {metric: [per joint, null if undefined]}
+  // Presets with a task-space reference: {metric: [per axis x, y, z]}; else {}.
+  nlohmann::json axisMetrics = nlohmann::json::object();
   std::optional<long long> runId;                      // runs.id when the series was stored
+};
+
+// Counts over a study's stored runs.
+struct StudyTally {
+  long long runs = 0, feasible = 0;
+  long long diverged = 0;         // status "diverged"
+  long long notCompleted = 0;     // any status but "completed" (diverged, failed, limit…)
+  long long conditionsFail = 0;   // a stability condition the study checks fails
 };
 
 class StudyStore {
@@ -74,9 +84,13 @@ class StudyStore {
   // Indices of the `n` feasible runs with the lowest objective (ties: lower index first).
   std::vector<long long> best(long long studyId, int n);
   long long count(long long studyId);
+  StudyTally tally(long long studyId);
   void linkSeries(long long studyId, long long index, long long runId);
   void setStatus(long long studyId, const std::string& status);
   void setResult(long long studyId, const nlohmann::json& result);
+  // Studies left "running" or "queued" by a process that stopped (labd at
+  // start-up): marked "interrupted"; their stored runs stay. Returns how many.
+  int markInterrupted();
 
  private:
   Database& db_;

@@ -34,7 +34,9 @@ std::optional<double> defaultUndefined(const std::string& metric, double duratio
 db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& request, std::unique_ptr<lab::Run>* keep = nullptr,
                                std::vector<ctrl::ConditionResult>* conditions = nullptr);
 
-// The metrics as stored: {metric: [per joint, null where undefined]}.
+// The metrics as stored: {metric: [per joint (or axis), null where undefined]}.
 nlohmann::json metricsJson(const std::vector<lab::JointMetrics>& metrics);
+// The stored metrics a reference reads: the run's per-joint or per-axis ones.
+const nlohmann::json& metricsOf(const db::StudyRunRecord& run, const MetricRef& ref);
 
 }  // namespace rl::studies

@@ -85,14 +85,20 @@ struct PlantAxis {
 enum class Sampling { grid, random, lhs };
 const char* toString(Sampling s);
 
-// A metric of a run reduced to one number: one joint's, or an aggregate over joints.
+// A metric of a run reduced to one number: one joint's, or an aggregate over
+// joints — or, with `axis` (presets with a task-space reference), one task
+// axis's or an aggregate over the axes.
 struct MetricRef {
   enum class Reduce { joint, max, min, mean, sum, rms };
   std::string metric;  // one of lab::metricNames()
   Reduce reduce = Reduce::max;
-  int joint = -1;      // 0-based when reduce == joint
-  std::string label() const;  // "settling_time.max", "tv.2"
+  int joint = -1;      // 0-based joint (or axis) when reduce == joint
+  bool axis = false;   // over the task axes (x, y, z) instead of the joints
+  std::string axisName;  // the axis when reduce == joint and axis
+  // "settling_time.max", "tv.2"; per axis "rmse.z", "rmse.axes.max"
+  std::string label() const;
 };
+const char* toString(MetricRef::Reduce r);
 
 struct Objective {
   MetricRef ref;
