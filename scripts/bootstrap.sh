@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config python3
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
-  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libnlopt-cxx-dev nodejs)
+  libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libzstd-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libnlopt-cxx-dev nodejs python3)
 # Test-only: the browser for the e2e tests; Slurm and MUNGE for the single-node Slurm test of studies.
 if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium munge slurm-wlm); fi
 
