@@ -18,6 +18,8 @@ add_library(robustlab_server
   src/handlers_hardware.cpp
   src/handlers_static.cpp
   src/request_policy.cpp
+  src/handlers_studies.cpp
+  src/study_manager.cpp
   src/api.cpp
   src/report.cpp
   src/worker_pool.cpp
@@ -27,7 +29,7 @@ add_library(robustlab_server
 )
 add_library(robustlab::server ALIAS robustlab_server)
 target_include_directories(robustlab_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(robustlab_server PUBLIC robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
+target_link_libraries(robustlab_server PUBLIC robustlab_studies robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
                       Boost::system Threads::Threads PRIVATE robustlab_warnings)
 
 add_executable(labd labd.cpp)

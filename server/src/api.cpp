@@ -1,4 +1,5 @@
 #include "robustlab/server/api.hpp"
+#include "robustlab/server/study_manager.hpp"
 
 #include "handler_util.hpp"
 
@@ -91,7 +92,10 @@ void RouteContext::require(Action action) const {
 
 Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
          hw::HardwareBackend* hardware)
-    : s_{library, runs, db, std::move(webDir), hardware} {}
+    : studies_(std::make_unique<StudyManager>(library, db)),
+      s_{library, runs, db, std::move(webDir), hardware, studies_.get()} {}
+
+Api::~Api() = default;
 
 Response Api::handle(const Request& req) noexcept {
   try {
@@ -120,20 +124,29 @@ bool Api::answersInline(const Request& req) const {
   return false;
 }
 
-std::optional<long long> Api::streamTarget(const std::string& target) {
+std::optional<StreamTarget> Api::streamTarget(const std::string& target) {
   auto split = splitTarget(target);
   if (!split) return std::nullopt;
   const auto parts = splitPath(split->first);
-  if (parts.size() != 3 || parts[0] != "ws" || parts[1] != "runs") return std::nullopt;
+  if (parts.size() != 3 || parts[0] != "ws" || (parts[1] != "runs" && parts[1] != "studies")) return std::nullopt;
   long long id = 0;
   try {
     id = parseId(parts[2]);
   } catch (const ApiError&) {
     return std::nullopt;
   }
-  if (auto live = s_.runs.find(id); live && !live->deleteRequested()) return id;
-  if (s_.db.getRun(id, false)) return id;
+  if (parts[1] == "studies") {
+    if (s_.studies && s_.studies->exists(id)) return StreamTarget{StreamTarget::Kind::study, id};
+    return std::nullopt;
+  }
+  if (auto live = s_.runs.find(id); live && !live->deleteRequested()) return StreamTarget{StreamTarget::Kind::run, id};
+  if (s_.db.getRun(id, false)) return StreamTarget{StreamTarget::Kind::run, id};
   return std::nullopt;
+}
+
+bool Api::subscribe(const StreamTarget& target, std::shared_ptr<Subscriber> sub) {
+  if (target.kind == StreamTarget::Kind::study) return s_.studies && s_.studies->subscribe(target.id, std::move(sub));
+  return s_.runs.subscribe(target.id, std::move(sub));
 }
 
 Response Api::route(const Request& req, const std::string& path, const Query& query) {

@@ -43,6 +43,18 @@ Response getRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response putRunAnnotations(ApiServices& svc, RouteContext& ctx);
 Response getRobot(ApiServices& svc, RouteContext& ctx);
 
+// handlers_studies.cpp
+Response postStudy(ApiServices& svc, RouteContext& ctx);
+Response listStudies(ApiServices& svc, RouteContext& ctx);
+Response getStudy(ApiServices& svc, RouteContext& ctx);
+Response getStudyRuns(ApiServices& svc, RouteContext& ctx);
+Response getStudyRun(ApiServices& svc, RouteContext& ctx);
+Response getStudyCsv(ApiServices& svc, RouteContext& ctx);
+Response getStudyJson(ApiServices& svc, RouteContext& ctx);
+Response postStudyCancel(ApiServices& svc, RouteContext& ctx);
+Response deleteStudy(ApiServices& svc, RouteContext& ctx);
+Response getStudyStream(ApiServices& svc, RouteContext& ctx);
+
 // handlers_static.cpp
 Response getStaticFile(ApiServices& svc, RouteContext& ctx);
 

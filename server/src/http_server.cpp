@@ -5,6 +5,7 @@
 // catch, and shuts down on SIGINT / SIGTERM. Sessions: http_session.cpp,
 // ws_session.cpp.
 #include "robustlab/server/http_server.hpp"
+#include "robustlab/server/study_manager.hpp"
 
 #include "sessions.hpp"
 
@@ -133,6 +134,8 @@ struct HttpServer::Impl {
     });
     if (shutdownThread.joinable()) return;
     shutdownThread = std::thread([this] {
+      // Studies first: their runs under way end, what finished is kept, their clients get "end".
+      if (api.services().studies) api.services().studies->shutdown();
       runs.shutdown();
       // Give the sessions a moment to write the final frames.
       std::this_thread::sleep_for(std::chrono::milliseconds(200));

@@ -144,10 +144,10 @@ void HttpSession::dispatch(Request r, unsigned version, bool keepAlive, bool hea
 
 void HttpSession::upgrade(std::shared_ptr<http::request<http::string_body>> req, Request r) {
   if (auto refused = checkUpgrade(r, ctx_.api.policy())) return respond(std::move(*refused), req->version(), false, false);
-  // Whether the run exists reads the database: on a worker.
+  // Whether the run (or study) exists reads the database: on a worker.
   auto self = shared_from_this();
   const bool queued = ctx_.pool.submit([self, req, target = r.target]() {
-    std::optional<long long> id;
+    std::optional<StreamTarget> id;
     std::string error;
     try {
       id = self->ctx_.api.streamTarget(target);
@@ -158,11 +158,11 @@ void HttpSession::upgrade(std::shared_ptr<http::request<http::string_body>> req,
       try {
         if (!error.empty()) {
           std::cerr << "labd: stream " << target << " failed: " << error << std::endl;
-          return self->sendError(500, "internal", "the run could not be read: " + error);
+          return self->sendError(500, "internal", "the stream could not be read: " + error);
         }
         if (!id)
           return self->sendError(404, "not_found",
-                                 "no such stream " + target + "; use /ws/runs/{id} of an existing run");
+                                 "no such stream " + target + "; use /ws/runs/{id} of an existing run or /ws/studies/{id} of a study");
         self->stream_.expires_never();
         std::make_shared<WsSession>(self->stream_.release_socket(), self->ctx_, *id)->start(req);
       } catch (const std::exception& e) {

@@ -13,6 +13,8 @@ std::string_view actionName(Action a) {
     case Action::start_hardware: return "start_hardware";
     case Action::read_hardware: return "read_hardware";
     case Action::estop: return "estop";
+    case Action::run_study: return "run_study";
+    case Action::read_study: return "read_study";
     case Action::manage_users: return "manage_users";
   }
   return "?";

@@ -52,6 +52,23 @@ const std::array kRoutes = {
     Route{"GET", "/api/hardware", A::read_hardware, R::none, getHardware, "the arm: owner, torque, bus health, events"},
     Route{"POST", "/api/hardware/estop", A::estop, R::none, postHardwareEstop,
           "emergency stop: torque off on every servo, the owning run stopped"},
+    // Studies (handlers_studies.cpp): many runs over gains and plants on the server's cores
+    Route{"POST", "/api/studies", A::run_study, R::none, postStudy,
+          "run a study (the JSON of a study file; ?replace=true, ?jobs=N) in labd's study pool; 202 and its stream"},
+    Route{"GET", "/api/studies", A::read_study, R::none, listStudies, "the studies, newest first, with live progress"},
+    Route{"GET", "/api/studies/{id}", A::read_study, R::none, getStudy,
+          "a study: its file, progress, tallies (feasible, diverged, conditions failing) and best runs"},
+    Route{"GET", "/api/studies/{id}/runs", A::read_study, R::none, getStudyRuns,
+          "a study's runs (gains, plant, status, objective, metrics per joint and per axis), ?offset, ?limit"},
+    Route{"GET", "/api/studies/{id}/runs/{index}", A::read_study, R::none, getStudyRun,
+          "one run of a study, with the whole gain set, duration and seed it ran with (to run it again)"},
+    Route{"GET", "/api/studies/{id}/export.csv", A::read_study, R::none, getStudyCsv, "a study's runs as CSV"},
+    Route{"GET", "/api/studies/{id}/export.json", A::read_study, R::none, getStudyJson, "a study and its runs as JSON"},
+    Route{"POST", "/api/studies/{id}/cancel", A::run_study, R::none, postStudyCancel,
+          "stop a study after its runs under way (what finished is kept; send it again to resume)"},
+    Route{"DELETE", "/api/studies/{id}", A::run_study, R::none, deleteStudy, "delete a stored study and its runs"},
+    Route{"GET", "/ws/studies/{id}", A::read_study, R::none, getStudyStream,
+          "a study's progress (WebSocket upgrade; frames in Studies below)"},
     // The dashboard (anything outside /api/ and /ws/)
     Route{"GET", "/{*path}", A::public_, R::none, getStaticFile, "the dashboard's files"},
 };

@@ -118,7 +118,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 // in megabytes of socket queue.
 class WsSession : public Subscriber, public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, ServerContext& ctx, long long runId);
+  WsSession(tcp::socket&& socket, ServerContext& ctx, StreamTarget target);
   ~WsSession() override;
   void start(std::shared_ptr<http::request<http::string_body>> req);
 
@@ -137,7 +137,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   websocket::stream<beast::tcp_stream> ws_;
   ServerContext& ctx_;
   std::shared_ptr<ConnectionTracker> conns_;
-  long long runId_;
+  StreamTarget target_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;
   bool writing_ = false, finishing_ = false, closing_ = false;

@@ -10,8 +10,8 @@
 
 namespace rl::server {
 
-WsSession::WsSession(tcp::socket&& socket, ServerContext& ctx, long long runId)
-    : ws_(std::move(socket)), ctx_(ctx), conns_(ctx.conns), runId_(runId) {
+WsSession::WsSession(tcp::socket&& socket, ServerContext& ctx, StreamTarget target)
+    : ws_(std::move(socket)), ctx_(ctx), conns_(ctx.conns), target_(target) {
   conns_->addStream();
 }
 
@@ -66,7 +66,7 @@ void WsSession::onAccept(beast::error_code ec) {
     bool ok = false;
     std::string error;
     try {
-      ok = self->ctx_.runs.subscribe(self->runId_, self);
+      ok = self->ctx_.api.subscribe(self->target_, self);
     } catch (const std::exception& e) {
       error = e.what();
       if (error.empty()) error = "unknown error";
@@ -79,10 +79,10 @@ void WsSession::onAccept(beast::error_code ec) {
 void WsSession::subscribed(bool ok, std::string error) {
   if (!error.empty()) {
     // A damaged database, the memory budget…: the client is told, labd goes on.
-    std::cerr << "labd: stream of run " << runId_ << " failed: " << error << std::endl;
+    std::cerr << "labd: stream of " << target_.describe() << " failed: " << error << std::endl;
     return failStream(error, error.find("memory") != std::string::npos ? "busy" : "internal");
   }
-  if (!ok) return failStream("there is no run " + std::to_string(runId_), "not_found");
+  if (!ok) return failStream("there is no " + target_.describe(), "not_found");
   doRead();
 }
 

@@ -1,7 +1,7 @@
 # labd tests: the server as a subprocess on a free port, over real sockets.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
-robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_labd_history.cpp test_routes.cpp LIBS robustlab_db robustlab_server)
+robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_labd_history.cpp test_labd_studies.cpp test_routes.cpp LIBS robustlab_db robustlab_server)
 target_compile_definitions(test_server PRIVATE LABD_PATH="$<TARGET_FILE:labd>" LABCTL_PATH="$<TARGET_FILE:labctl>")
 add_dependencies(test_server labd labctl)
 # Issue 18: what hostile clients, damaged or full disks, second instances and crashes must not do.

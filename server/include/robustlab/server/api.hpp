@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,16 @@ class HardwareBackend;
 
 namespace rl::server {
 
+class StudyManager;  // study_manager.hpp
+
+// What a WebSocket streams: a run (/ws/runs/{id}) or a study's progress (/ws/studies/{id}).
+struct StreamTarget {
+  enum class Kind { run, study };
+  Kind kind = Kind::run;
+  long long id = 0;
+  std::string describe() const { return (kind == Kind::run ? "run " : "study ") + std::to_string(id); }
+};
+
 // What the handlers work with.
 struct ApiServices {
   const lab::ScenarioLibrary& lib;
@@ -30,6 +41,7 @@ struct ApiServices {
   db::Database& db;
   std::filesystem::path webDir;
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
+  StudyManager* studies = nullptr;  // POST /api/studies (owned by the Api)
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
@@ -41,14 +53,17 @@ class Api {
   // `hardware` must outlive the RunManager's runs.
   Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
       hw::HardwareBackend* hardware = nullptr);
+  ~Api();  // stops the studies it runs (their finished runs are kept)
 
   Response handle(const Request& request) noexcept;
 
   // Whether the request's route answers on the I/O thread (Exec::io).
   bool answersInline(const Request& request) const;
 
-  // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
-  std::optional<long long> streamTarget(const std::string& target);
+  // The stream of a WebSocket target "/ws/runs/{id}" or "/ws/studies/{id}", if it exists.
+  std::optional<StreamTarget> streamTarget(const std::string& target);
+  // Subscribes a WebSocket client to it (may read the database); false if it is gone.
+  bool subscribe(const StreamTarget& target, std::shared_ptr<Subscriber> sub);
 
   // Replaces the guard (default: everything allowed, the single-user mode).
   void setGuard(Guard guard) { guard_ = std::move(guard); }
@@ -61,6 +76,7 @@ class Api {
  private:
   Response route(const Request& request, const std::string& path, const Query& query);
 
+  std::unique_ptr<StudyManager> studies_;
   ApiServices s_;
   Guard guard_;
   RequestPolicy policy_;

@@ -11,6 +11,8 @@
 //   start_hardware start a run on the real arm
 //   read_hardware  the arm's status
 //   estop          emergency stop of the arm
+//   run_study      start, cancel and delete a study (many runs on the server's cores)
+//   read_study     list studies, read their progress and results
 //   manage_users   users, classes
 #pragma once
 
@@ -28,6 +30,8 @@ enum class Action {
   start_hardware,
   read_hardware,
   estop,
+  run_study,
+  read_study,
   manage_users,
 };
 
