@@ -136,8 +136,44 @@ ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
 ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
 )sql"},
+    // Teaching-lab exercises: attempts (runs started for a task) and
+    // submissions with their grades (db/src/exercises.cpp).
+    Migration{"0011-exercises", R"sql(
+CREATE TABLE exercise_attempts (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  exercise_hash TEXT NOT NULL,
+  created_at TEXT NOT NULL
+);
+CREATE INDEX exercise_attempts_by_task ON exercise_attempts(exercise, task);
+CREATE TABLE exercise_submissions (
+  id INTEGER PRIMARY KEY,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  user_id INTEGER NOT NULL DEFAULT 0,
+  student TEXT NOT NULL,
+  class TEXT NOT NULL DEFAULT '',
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  answers TEXT NOT NULL DEFAULT '{}',
+  submitted_at TEXT NOT NULL,
+  late INTEGER NOT NULL DEFAULT 0,
+  exercise_hash TEXT NOT NULL,
+  grade TEXT NOT NULL,
+  points REAL NOT NULL,
+  max_points REAL NOT NULL,
+  passed INTEGER NOT NULL,
+  pending INTEGER NOT NULL,
+  override_points REAL,
+  override_comment TEXT NOT NULL DEFAULT '',
+  override_by TEXT NOT NULL DEFAULT '',
+  override_at TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX exercise_submissions_by_student ON exercise_submissions(exercise, task, user_id, student);
+CREATE INDEX exercise_submissions_by_class ON exercise_submissions(class);
+)sql"},
     // Per-axis (task-space) metrics of study runs (db/src/studies.cpp).
-    Migration{"0007-study-axis-metrics", "ALTER TABLE study_runs ADD COLUMN axis_metrics TEXT NOT NULL DEFAULT '{}';"},
+    Migration{"0012-study-axis-metrics", "ALTER TABLE study_runs ADD COLUMN axis_metrics TEXT NOT NULL DEFAULT '{}';"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

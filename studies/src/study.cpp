@@ -98,9 +98,9 @@ std::optional<MetricRef::Reduce> reduceNamed(const std::string& s) {
 
 // {metric, joint} (joint space) or {metric, axis} (task space: presets with a
 // task-space reference, axes by name "x" or number from 1).
-MetricRef parseMetricRef(const json& j, const lab::Scenario& sc, const std::string& where) {
+// `sc` null: joint space only (the exercises' criteria).
+MetricRef metricRefOf(const json& j, int dof, const lab::Scenario* sc, const std::string& where) {
   MetricRef r;
-  const int dof = sc.dof;
   if (!j.contains("metric")) throw StudyError(where + ": missing field 'metric'", lab::metricNames());
   r.metric = text(j, "metric", where);
   const auto& names = lab::metricNames();
@@ -109,9 +109,10 @@ MetricRef parseMetricRef(const json& j, const lab::Scenario& sc, const std::stri
   const std::vector<std::string> reduces = {"max", "min", "mean", "sum", "rms"};
   if (j.contains("axis")) {
     if (j.contains("joint")) throw StudyError(where + ": give 'joint' (joint space) or 'axis' (task space), not both");
-    const auto& axes = sc.axisNames;
-    if (sc.referenceSpace != ctrl::ReferenceSpace::task || axes.empty())
-      throw StudyError(where + ".axis: preset '" + sc.id +
+    if (!sc) throw StudyError(where + ": 'axis' is not allowed here; use 'joint'");
+    const auto& axes = sc->axisNames;
+    if (sc->referenceSpace != ctrl::ReferenceSpace::task || axes.empty())
+      throw StudyError(where + ".axis: preset '" + sc->id +
                        "' has a joint-space reference, so its runs have no task-space metrics; use 'joint'");
     r.axis = true;
     std::vector<std::string> allowed = axes;
@@ -168,6 +169,11 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603U
 }
 
 }  // namespace
+
+MetricRef parseMetricRef(const json& j, int dof, const std::string& where) { return metricRefOf(j, dof, nullptr, where); }
+MetricRef parseMetricRef(const json& j, const lab::Scenario& s, const std::string& where) {
+  return metricRefOf(j, s.dof, &s, where);
+}
 
 const char* toString(Sampling s) {
   switch (s) {
@@ -565,7 +571,7 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
       const std::string w = where + ".objectives[" + std::to_string(i) + "]";
       onlyKeys(o[i], w, {"metric", "joint", "axis", "weight", "undefined"});
       Objective ob;
-      ob.ref = parseMetricRef(o[i], *s, w);
+      ob.ref = metricRefOf(o[i], s->dof, s, w);
       if (o[i].contains("weight")) ob.weight = number(o[i].at("weight"), w + ".weight");
       if (o[i].contains("undefined")) ob.undefinedValue = number(o[i].at("undefined"), w + ".undefined");
       st.objectives.push_back(ob);
@@ -604,7 +610,7 @@ Study parseStudy(const json& j, const lab::ScenarioLibrary& lib) {
         const std::string wm = w + ".metrics[" + std::to_string(i) + "]";
         onlyKeys(m[i], wm, {"metric", "joint", "axis", "min", "max"});
         MetricBound b;
-        b.ref = parseMetricRef(m[i], *s, wm);
+        b.ref = metricRefOf(m[i], s->dof, s, wm);
         if (m[i].contains("min")) b.min = number(m[i].at("min"), wm + ".min");
         if (m[i].contains("max")) b.max = number(m[i].at("max"), wm + ".max");
         if (!b.min && !b.max) throw StudyError(wm + ": give 'min', 'max' or both");
