@@ -93,7 +93,7 @@ void RouteContext::require(Action action) const {
 Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
          hw::HardwareBackend* hardware)
     : studies_(std::make_unique<StudyManager>(library, db)),
-      s_{library, runs, db, std::move(webDir), hardware, studies_.get()} {}
+      s_{library, runs, db, std::move(webDir), hardware, nullptr, studies_.get()} {}
 
 Api::~Api() = default;
 

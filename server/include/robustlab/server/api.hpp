@@ -21,6 +21,9 @@
 namespace rl::hw {
 class HardwareBackend;
 }
+namespace rl::server {
+class ExerciseService;
+}
 
 namespace rl::server {
 
@@ -41,6 +44,7 @@ struct ApiServices {
   db::Database& db;
   std::filesystem::path webDir;
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
+  ExerciseService* exercises = nullptr;  // `labd --exercises` (exercise_service.hpp); null: none
   StudyManager* studies = nullptr;  // POST /api/studies (owned by the Api)
 };
 
