@@ -4,6 +4,7 @@ import { CompareView } from '../ui/compare';
 import { ExercisesView } from '../ui/exercises';
 import { HistoryView } from '../ui/history';
 import { LiveView } from '../ui/live/view';
+import { studiesRow } from '../ui/study';
 import { navigate, type ViewModule } from './router';
 
 export interface Views {
@@ -48,6 +49,7 @@ export function makeViews(): Views {
       onTheme: () => compare.onTheme(),
     },
     { id: 'exercises', label: 'Exercises', el: exercises.el, show: (m) => exercises.show(m.parts) },
+    studiesRow(live),
   ];
   return { live, history, compare, table };
 }
