@@ -8,3 +8,10 @@ set_tests_properties(labctl_study PROPERTIES ENVIRONMENT "ROBUSTLAB_SCENARIOS=${
 # A real single-node Slurm (skipped, with the reason, where it cannot start).
 add_test(NAME slurm_study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:labctl> ${CMAKE_SOURCE_DIR}/scenarios)
 set_tests_properties(slurm_study PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+# The study page in Debian's headless Chromium against a real labd (a tiny study: 8 runs of 1 s).
+find_program(ROBUSTLAB_NPM npm)
+if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json AND TARGET labd)
+  add_test(NAME web_e2e_studies COMMAND ${ROBUSTLAB_NPM} run e2e:studies WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/web)
+  set_tests_properties(web_e2e_studies PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 ENVIRONMENT
+    "LABD_BIN=$<TARGET_FILE:labd>;ROBUSTLAB_SCENARIOS=${CMAKE_SOURCE_DIR}/scenarios;ROBUSTLAB_ROBOTS=${CMAKE_SOURCE_DIR}/robots")
+endif()

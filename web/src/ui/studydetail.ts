@@ -46,6 +46,8 @@ export class StudyDetail {
   private reloadTimer: ReturnType<typeof setTimeout> | null = null;
   private lastReload = 0;
   private seq = 0;
+  /** the user picked the runs the histogram counts (else: the best gain point once there is one) */
+  private gpChosen = false;
 
   private titleEl = h('h2', { class: 'study-title', id: 'study-title' });
   private metaEl = h('div', { class: 'muted hint', id: 'study-meta' });
@@ -95,6 +97,7 @@ export class StudyDetail {
     for (const s of [this.sx, this.sy]) s.addEventListener('change', () => this.drawScatter());
     for (const s of [this.hx, this.hy, this.hm]) s.addEventListener('change', () => this.drawHeat());
     for (const s of [this.gm, this.gp]) s.addEventListener('change', () => this.drawHist());
+    this.gp.addEventListener('change', () => (this.gpChosen = true));
     this.scatter.onPick = (i) => this.select(this.runs.find((r) => r.index === i) ?? null);
     this.cancelBtn.addEventListener('click', () => void this.cancel());
     this.deleteBtn.addEventListener('click', () => void this.remove());
@@ -106,6 +109,7 @@ export class StudyDetail {
       this.id = id;
       this.runs = [];
       this.selected = null;
+      this.gpChosen = false;
       this.ms = [];
       clear(this.selectedEl, h('p', { class: 'empty' }, 'Pick a run on the scatter plot or in the list below.'));
     }
@@ -235,7 +239,7 @@ export class StudyDetail {
       ...(this.selected ? [{ v: 'selected', l: `the selected run’s gain point` }] : []),
       { v: 'all', l: 'every run' },
     ];
-    opts(this.gp, points, prev.gp, best ? 'best' : 'all');
+    opts(this.gp, points, this.gpChosen ? prev.gp : '', best ? 'best' : 'all');
     this.renderBest();
     this.redraw();
   }
