@@ -6,6 +6,7 @@
 //   labctl run SCENARIO [--controller ID] [--set NAME=VALUE]... [--duration S] [--seed N] [--csv FILE] [--json]
 //   labctl compare SCENARIO [--json]
 //   labctl hw scan|emulate|calibrate ...   (the hardware layer; see hardware/commands.hpp)
+//   labctl report RUN_ID... --db FILE [--html FILE] [--pdf FILE] [--mat FILE] [--paper a4|letter]
 //   labctl study run FILE [--jobs N] [--db FILE] [--shard i/N] | export | list | submit | status | gather
 //   labctl tune FILE [--jobs N] [--db FILE] [--json]
 //   labctl exercises [--json] | exercises show ID | exercises check ID|--all [--json]
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   registerCatalogueCommands(app, ctx, commands);
   registerRunCommands(app, ctx, commands);
   registerHardwareCommands(app, ctx, commands);
+  registerReportCommands(app, ctx, commands);
   registerStudyCommands(app, ctx, commands);
   registerTuneCommands(app, ctx, commands);
   registerExerciseCommands(app, ctx, commands);

@@ -2,7 +2,8 @@
 # Installs what RobustLab needs on a Debian machine (only what is missing),
 # then configures and builds it. Idempotent; safe to run before every command.
 #   scripts/bootstrap.sh [--with-browser]   (--with-browser adds the test-only tools: Debian's chromium for
-#                                            the e2e tests, slurm-wlm and munge for the Slurm test)
+#                                            the e2e tests and PDF reports, poppler-utils and Octave for the
+#                                            report tests, slurm-wlm and munge for the Slurm test)
 #   scripts/bootstrap.sh --deps-only        (only the packages: docker/Dockerfile's build stage)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,9 +11,11 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake pkg-config python3
   libeigen3-dev libbullet-dev libbullet-extras-dev liburdfdom-dev liborocos-kdl-dev
   libboost-dev libboost-system-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libzstd-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libnlopt-cxx-dev nodejs python3)
-# Test-only: the browser for the e2e tests; Slurm and MUNGE for the single-node Slurm test of studies.
-if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium munge slurm-wlm); fi
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libspdlog-dev libmatio-dev libnlopt-cxx-dev nodejs)
+# Test-only: the browser (and its fonts) for the e2e tests and PDF reports; poppler-utils (PDF pages
+# to text and PNG) and Octave (loading the MATLAB export) for the report tests; Slurm and MUNGE
+# for the single-node Slurm test of studies.
+if [[ "${1:-}" == "--with-browser" ]]; then packages+=(chromium fonts-dejavu-core poppler-utils octave munge slurm-wlm); fi
 
 missing=()
 for p in "${packages[@]}"; do

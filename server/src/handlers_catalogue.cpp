@@ -1,9 +1,11 @@
-// GET /api/health, /api/scenarios, /api/controllers; POST /api/conditions.
+// GET /api/health, /api/scenarios, /api/controllers, /api/metrics; POST /api/conditions.
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
 #include "robustlab/controllers/registry.hpp"
+#include "robustlab/lab/metric_defs.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/build_info.hpp"
 
 namespace rl::server {
 
@@ -25,7 +27,8 @@ Response getHealth(ApiServices& svc, RouteContext&) {
   disk["free_bytes"] = free ? json(*free) : json();
   const auto& mem = svc.runs.memory();
   return jsonResponse(200, {{"status", problems.empty() ? "ok" : "degraded"},
-                            {"version", "0.1.0"},
+                            {"version", labdVersion()},
+                             {"revision", gitRevision()},
                             {"runs_active", svc.runs.activeCount()},
                             {"database", {{"path", svc.db.path().string()}, {"ok", !fileProblem}}},
                             {"disk", disk},
@@ -66,6 +69,10 @@ Response postConditions(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
   checkKeys(body, {"scenario", "controller", "params"});
   return jsonResponse(200, conditionsAnswer(experimentOf(svc.lib, body, {})));
+}
+
+Response getMetricDefinitions(ApiServices&, RouteContext&) {
+  return jsonResponse(200, {{"metrics", lab::metricDefsJson()}});
 }
 
 }  // namespace rl::server

@@ -9,6 +9,7 @@ import type { TimePlotDef } from '../lib/plotdefs';
 import type { CompareResult } from '../lib/types';
 import { RUN_COLORS, jointCount, statusBadge } from './common';
 import { clear, h } from './dom';
+import { downloadPdf } from './pdf';
 import { PlotGroup } from './plots/group';
 
 export class CompareView {
@@ -78,6 +79,19 @@ export class CompareView {
       r.runs.map((run, i) => h('span', { class: 'legend-chip' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.scenario} · ${run.controller} `, statusBadge(run.status))),
       h('span', { class: 'spacer' }),
       h('a', { class: 'btn btn-sm', href: links.compareReport(ids), target: '_blank', rel: 'noopener', 'data-export': 'compare-html', download: `compare-${ids.join('-')}.html` }, 'Export comparison report'),
+      h(
+        'a',
+        {
+          class: 'btn btn-sm',
+          href: links.comparePdf(ids),
+          'data-export': 'compare-pdf',
+          onclick: (e: Event) => {
+            e.preventDefault();
+            void downloadPdf(links.comparePdf(ids), `compare-${ids.join('-')}.pdf`);
+          },
+        },
+        'Comparison PDF',
+      ),
     );
     const rows = comparisonRows(r.runs.map((x) => x.metrics));
     if (rows.length === 0) {
@@ -90,16 +104,16 @@ export class CompareView {
       h(
         'table',
         { class: 'table metrics compare-table', 'data-testid': 'compare-table' },
-        h('thead', null, h('tr', null, h('th', { scope: 'col' }, 'joint'), h('th', { scope: 'col' }, 'metric'), r.runs.map((run, i) => h('th', { scope: 'col' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.controller}`)))),
+        h('thead', null, h('tr', null, h('th', { scope: 'col' }, 'joint / axis'), h('th', { scope: 'col' }, 'metric'), r.runs.map((run, i) => h('th', { scope: 'col' }, h('span', { class: 'swatch', style: { background: colorOf(i) } }), `#${run.id} ${run.controller}`)))),
         h(
           'tbody',
           null,
           rows.map((row) =>
             h(
               'tr',
-              { 'data-metric': row.metric, 'data-joint': row.joint },
+              { 'data-metric': row.metric, 'data-joint': row.joint, 'data-space': row.space },
               h('td', null, row.joint),
-              h('th', { scope: 'row' }, metricLabel(row.metric)),
+              h('th', { scope: 'row' }, metricLabel(row.metric), row.unit ? h('span', { class: 'unit' }, ` [${row.unit}]`) : null),
               row.values.map((v, i) =>
                 v === null
                   ? h('td', { class: 'num null', title: row.reasons[i] ?? 'not defined' }, '—')
