@@ -133,7 +133,7 @@ export class StudyView {
 
 /** Where "use these gains" puts them: the live view's run set-up. */
 export interface RunSetup {
-  selectScenario(id: string, keepController?: string, params?: Record<string, number[]>): void;
+  useGains(scenario: string, controller: string, params: Record<string, number[]>): void;
 }
 
 /** The study page's row of the view table (app/views.ts). */
@@ -141,7 +141,7 @@ export function studiesRow(setup: RunSetup): ViewModule {
   const view = new StudyView();
   view.onOpen = (id) => navigate(`#/studies/${id}`);
   view.onUseGains = (d) => {
-    setup.selectScenario(d.scenario, d.controller, d.gains ?? undefined);
+    setup.useGains(d.scenario, d.controller, d.gains ?? {});
     navigate('#/live');
     toast(`Run ${d.index} of the study: its gains are in the set-up (${d.scenario}, ${d.controller}). Press Start to run it.`, 'ok');
   };

@@ -111,6 +111,11 @@ export class LiveView {
   get controllerList(): ControllerInfo[] {
     return [...this.setup.controllers.values()];
   }
+  /** Puts a gain set in the run set-up (the study page's "use these gains"). */
+  useGains(scenario: string, controller: string, params: Record<string, number[]>): void {
+    this.setup.selectScenario(scenario, { controller }, params);
+  }
+
   get isRunning(): boolean {
     return !!this.run?.live && this.run.status === 'running';
   }
