@@ -19,6 +19,7 @@ add_custom_target(robustlab_build_info
 add_library(robustlab_server
   src/frames.cpp
   src/run_manager.cpp
+  src/run_stream.cpp
   src/permissions.cpp
   src/routes.cpp
   src/handler_util.cpp

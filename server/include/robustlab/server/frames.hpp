@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 
 namespace rl::server {
@@ -21,5 +22,10 @@ void appendNumber(std::string& out, double v);
 std::string dumpJson(const nlohmann::json& j);
 
 nlohmann::json channelsJson(const std::vector<lab::Channel>& channels);
+
+// A frame ready to be queued to any number of subscribers.
+inline std::shared_ptr<const std::string> frameOf(const nlohmann::json& j) {
+  return std::make_shared<const std::string>(dumpJson(j));
+}
 
 }  // namespace rl::server

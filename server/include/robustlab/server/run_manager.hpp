@@ -198,6 +198,8 @@ class LiveRun {
   // Storing the ended run failed (disk full, database gone): it stays in
   // memory for download and for a retry (RunManager::retryStore).
   bool storeFailed() const { return storeFailed_.load(std::memory_order_acquire); }
+  // Store attempts that have finished (succeeded or failed): a retry's outcome is known once it grows.
+  int storeAttempts() const { return storeAttempts_.load(std::memory_order_acquire); }
   // Stored, or its storing failed: the outcome the clients are told.
   bool settled() const { return stored() || storeFailed(); }
   bool deleteRequested() const { return deleteRequested_.load(std::memory_order_acquire); }
@@ -218,6 +220,7 @@ class LiveRun {
   Reservation memory_;   // the run's samples, from the memory budget
   db::RunRecord final_;
   std::atomic<bool> ended_{false}, stored_{false}, deleteRequested_{false}, storeFailed_{false};
+  std::atomic<int> storeAttempts_{0};
   mutable std::mutex storeMutex_;  // storeError_
   std::string storeError_;
   // Writer-owned: rows flushed to the database so far (incremental flushing).
