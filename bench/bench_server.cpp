@@ -120,6 +120,7 @@ std::vector<rl::lab::Channel> threeJointChannels() {
 void StoreRun60s2kHz3Joints(benchmark::State& state) {
   const std::size_t rows = 120001;
   rl::lab::Recorder rec(threeJointChannels(), rows);
+  rec.reserveAhead(rows);
   for (std::size_t r = 0; r < rows; ++r) {
     auto row = rec.beginRow();
     row[0] = static_cast<double>(r) * 0.0005;

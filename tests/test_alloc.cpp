@@ -51,4 +51,43 @@ TEST(RealTime, RunStepsDoNotAllocateForAnyRegisteredControllerOnItsPreset) {
   }
 }
 
+// A run long enough to cross several recorder chunks: the steps between two reserveAhead() calls
+// (outside the step, as labd's run thread does) allocate nothing, and without a reservation the
+// step ends the run with a status instead of allocating.
+TEST(RealTime, StepsAcrossRecorderChunksDoNotAllocate) {
+  const rl::lab::ScenarioLibrary lib;
+  rl::lab::RunOptions opt;
+  opt.duration = 5;  // 10001 rows of ch2-regulation: several chunks
+  rl::lab::Run run(rl::lab::buildExperiment(*lib.find("ch2-regulation"), opt));
+  ASSERT_LT(run.recorder().chunkRows() * 2, run.recorder().capacity());
+  long steps = 0, inside = 0;
+  bool alive = true;
+  while (alive) {
+    ASSERT_TRUE(run.reserveAhead());
+    gAllocations = 0;
+    gCounting = true;
+    for (int k = 0; k < 1024 && alive; ++k, ++steps) alive = run.step();
+    gCounting = false;
+    inside += gAllocations.load();
+  }
+  EXPECT_EQ(inside, 0) << "the steps allocated while recording " << steps << " rows";
+  EXPECT_EQ(run.end().status, rl::lab::RunStatus::completed);
+  EXPECT_EQ(run.recorder().published(), run.recorder().capacity());
+}
+
+TEST(RealTime, AStepPastTheReservedRowsEndsTheRunInsteadOfAllocating) {
+  const rl::lab::ScenarioLibrary lib;
+  rl::lab::RunOptions opt;
+  opt.duration = 5;
+  rl::lab::Run run(rl::lab::buildExperiment(*lib.find("ch2-regulation"), opt));
+  std::size_t steps = 0;
+  gAllocations = 0;
+  gCounting = true;
+  while (run.step()) ++steps;  // never reserved ahead: only the first chunk is in place
+  gCounting = false;
+  EXPECT_EQ(gAllocations.load(), 0);
+  EXPECT_EQ(run.end().status, rl::lab::RunStatus::failed);
+  EXPECT_EQ(run.recorder().published(), run.recorder().chunkRows());
+}
+
 }  // namespace

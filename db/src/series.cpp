@@ -196,6 +196,7 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     const auto g = static_cast<std::size_t>(groupFirst);
     if (g > next) throw DbError("run " + std::to_string(id) + ": series rows " + std::to_string(next) + "… are missing");
     const std::size_t end = std::min(g + groupCount, first + count);
+    if (end > next && !rec->reserveAhead(end - next)) throw DbError("out of memory loading run " + std::to_string(id));
     for (std::size_t r = next; r < end; ++r) {
       auto row = rec->beginRow();
       if (row.empty()) throw DbError("out of memory loading run " + std::to_string(id));

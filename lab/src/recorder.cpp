@@ -46,16 +46,18 @@ bool Recorder::ensureChunk(std::size_t index) noexcept {
   return true;
 }
 
-void Recorder::reserveAhead() noexcept {
-  const std::size_t index = writing_ >> shift_;
-  if ((writing_ & mask_) >= chunkRows() - chunkRows() / 4) ensureChunk(index + 1);
-  ensureChunk(index);
+bool Recorder::reserveAhead(std::size_t rows) noexcept {
+  if (writing_ >= capacity_) return true;
+  const std::size_t last = std::min(capacity_, writing_ + std::max<std::size_t>(rows, 1)) - 1;
+  for (std::size_t index = writing_ >> shift_; index <= (last >> shift_); ++index)
+    if (!ensureChunk(index)) return false;
+  return true;
 }
 
 std::span<double> Recorder::beginRow() noexcept {
   if (writing_ >= capacity_) return {};
   const std::size_t index = writing_ >> shift_;
-  if (!chunks_[index] && !ensureChunk(index)) return {};
+  if (!chunks_[index]) return {};
   return {chunks_[index].get() + (writing_ & mask_) * channels_.size(), channels_.size()};
 }
 

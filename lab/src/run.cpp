@@ -261,50 +261,46 @@ bool Run::step() noexcept {
 
   // Record the sample of time t (torque filled after the plant applied it).
   std::span<double> row = recorder_.beginRow();
-  const bool haveRow = !row.empty();
-  if (!haveRow) {
-    // Only when memory for the next chunk of samples could not be had.
-    finish(RunStatus::failed, "no memory left to record the samples");
+  if (row.empty()) {
+    // Only when memory for the next samples could not be had (reserveAhead, between steps).
+    finish(RunStatus::failed, "no memory reserved to record the samples (out of memory)");
     return false;
   }
   std::size_t c = 0;
-  if (haveRow) {
-    row[c++] = t;
-    for (int i = 0; i < n_; ++i) {
-      row[c++] = meas_.q[i];
-      if (!task_) {
-        row[c++] = ref_.q[i];
-        row[c++] = meas_.q[i] - ref_.q[i];
-      }
-      row[c++] = 0.0;  // tau, below
+  row[c++] = t;
+  for (int i = 0; i < n_; ++i) {
+    row[c++] = meas_.q[i];
+    if (!task_) {
+      row[c++] = ref_.q[i];
+      row[c++] = meas_.q[i] - ref_.q[i];
     }
-    if (task_) {
-      // The tool position from the measured q (what the controller sees), x_d, e_x and the contact force.
-      Eigen::Vector3d x;
-      exp_.kinematics->toolPosition(meas_.q, x);
-      for (int a = 0; a < taskRef_.q.size(); ++a) {
-        row[c++] = x[a];
-        row[c++] = taskRef_.q[a];
-        row[c++] = x[a] - taskRef_.q[a];
-        row[c++] = a < force.size() ? force[a] : 0.0;
-      }
-    }
-    for (double v : signals_) row[c++] = v;
-    for (int i = 0; i < n_; ++i) {
-      row[c++] = plant.q()[i];
-      row[c++] = meas_.qd[i];
-      row[c++] = plant.qd()[i];
-      if (!task_) row[c++] = ref_.qd[i];
+    row[c++] = 0.0;  // tau, below
+  }
+  if (task_) {
+    // The tool position from the measured q (what the controller sees), x_d, e_x and the contact force.
+    Eigen::Vector3d x;
+    exp_.kinematics->toolPosition(meas_.q, x);
+    for (int a = 0; a < taskRef_.q.size(); ++a) {
+      row[c++] = x[a];
+      row[c++] = taskRef_.q[a];
+      row[c++] = x[a] - taskRef_.q[a];
+      row[c++] = a < force.size() ? force[a] : 0.0;
     }
   }
+  for (double v : signals_) row[c++] = v;
+  for (int i = 0; i < n_; ++i) {
+    row[c++] = plant.q()[i];
+    row[c++] = meas_.qd[i];
+    row[c++] = plant.qd()[i];
+    if (!task_) row[c++] = ref_.qd[i];
+  }
   auto fillTorque = [&](const sim::Vec& tau) {
-    if (!haveRow) return;
     for (int i = 0; i < n_; ++i) row[tauColumn_[static_cast<std::size_t>(i)]] = tau[i];
   };
 
   if (cs != ctrl::ControlStatus::ok || !tau_.allFinite()) {
     fillTorque(tau_);
-    if (haveRow) recorder_.commitRow();
+    recorder_.commitRow();
     finish(cs == ctrl::ControlStatus::fault ? RunStatus::failed : RunStatus::diverged,
            cs == ctrl::ControlStatus::fault ? "controller fault" : "non-finite command from the controller");
     return false;
@@ -316,7 +312,7 @@ bool Run::step() noexcept {
       tauPrev_[i] = std::clamp(tau_[i], -lim, lim);
     }
     fillTorque(tauPrev_);
-    if (haveRow) recorder_.commitRow();
+    recorder_.commitRow();
     time_.store(t, std::memory_order_release);
     finish(RunStatus::completed, "duration reached");
     return false;
@@ -324,7 +320,7 @@ bool Run::step() noexcept {
   const auto ps = plant.step(tau_);
   tauPrev_ = plant.appliedTorque();
   fillTorque(tauPrev_);
-  if (haveRow) recorder_.commitRow();
+  recorder_.commitRow();
   time_.store(t, std::memory_order_release);
   if (ps.status != sim::PlantStatus::ok) {
     ++k_;  // the bad state is the one at t + Ts
@@ -341,8 +337,9 @@ bool Run::step() noexcept {
 }
 
 const RunEnd& Run::runToEnd() noexcept {
+  recorder_.reserveAhead();
   while (step())
-    if ((k_ & 255) == 0) recorder_.reserveAhead();
+    if ((k_ & 1023) == 0) recorder_.reserveAhead();
   return end_;
 }
 

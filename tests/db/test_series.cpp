@@ -92,6 +92,7 @@ rl::db::RunRecord meta() {
 void fill(rl::lab::Recorder& rec, std::size_t rows) {
   std::mt19937_64 rng(7);
   std::normal_distribution<> noise(0, 1e-4);
+  rec.reserveAhead(rows - rec.published());
   for (std::size_t r = rec.published(); r < rows; ++r) {
     auto row = rec.beginRow();
     row[0] = static_cast<double>(r) * 0.0005;

@@ -222,6 +222,7 @@ TEST(Grading, RelativeBoundsUseTheReferenceRun) {
 
 std::shared_ptr<lab::Recorder> seriesWith(const std::string& name, const std::vector<double>& t, const std::vector<double>& v) {
   auto rec = std::make_shared<lab::Recorder>(std::vector<lab::Channel>{{"t", "s", "time", -1, "time"}, {name, "", "signal", -1, name}}, t.size());
+  rec->reserveAhead(t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {
     auto row = rec->beginRow();
     row[0] = t[i];

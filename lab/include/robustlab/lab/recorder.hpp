@@ -3,9 +3,9 @@
 // Memory grows in chunks of whole rows as the run advances (nothing is
 // allocated or zero-filled for the part of the duration not reached yet), so
 // a long run costs only what it has recorded. The chunk table is sized once
-// for the capacity; reserveAhead() allocates the next chunk ahead of the
-// producer, outside the control step, so that recording itself does not
-// allocate (beginRow() allocates only if nobody reserved ahead).
+// for the capacity; reserveAhead() allocates the chunks of the next rows ahead
+// of the producer, outside the control step, so that recording itself never
+// allocates: beginRow() only hands out rows whose chunk is in place.
 //
 // Single producer (the run loop), many readers (server sessions, the database
 // writer): rows below published() are complete and never change, so readers
@@ -40,13 +40,17 @@ class Recorder {
   std::size_t capacity() const { return capacity_; }
   int channelIndex(const std::string& name) const;  // −1 if absent
 
-  // Producer side. Returns a row to fill, or an empty span when full (or when
-  // memory for a new chunk could not be had).
+  // Producer side. Returns a row to fill, or an empty span when full or when its
+  // chunk was not reserved (reserveAhead() not called in time, or no memory).
+  // Never allocates.
   std::span<double> beginRow() noexcept;
   void commitRow() noexcept;
-  // Allocates the chunk after the one being written once the producer is
-  // within a quarter chunk of its end. Call outside the real-time step.
-  void reserveAhead() noexcept;
+  // Rows reserveAhead() makes room for by default; a producer calls it at least
+  // every kAheadRows / 2 rows (outside the real-time step).
+  static constexpr std::size_t kAheadRows = 2048;
+  // Allocates the chunks holding the next `rows` rows (fewer at the capacity);
+  // false if memory could not be had.
+  bool reserveAhead(std::size_t rows = kAheadRows) noexcept;
 
   // Reader side.
   std::size_t published() const noexcept { return published_.load(std::memory_order_acquire); }

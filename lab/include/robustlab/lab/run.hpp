@@ -111,7 +111,7 @@ class Run {
   const RunEnd& runToEnd() noexcept;
   // Allocates the recorder's next chunk when the loop nears the end of the
   // current one; for the thread that paces step(), between steps.
-  void reserveAhead() noexcept { recorder_.reserveAhead(); }
+  bool reserveAhead() noexcept { return recorder_.reserveAhead(); }
 
   // Thread-safe controls.
   void requestStop() noexcept { stopRequested_.store(true, std::memory_order_release); }
