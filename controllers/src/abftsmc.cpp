@@ -152,14 +152,7 @@ std::vector<ConditionResult> Abftsmc::conditions() const {
                    "M̄ = " + formatVec(p.Mbar) + "; smallest eigenvalue of 2M − M̄ over 65 configurations " +
                        std::to_string(worst) + " kg·m² at q = " + formatVec(worstQ)});
   }
-  {
-    ConditionResult r{"delay_whole", "(4.22)", "L is a whole number of control periods", false, 0, ""};
-    const double offset = std::abs(p.delay_steps - std::round(p.delay_steps));
-    r.holds = offset < 1e-9;
-    r.margin = r.holds ? 1.0 : -offset;
-    r.detail = "delay_steps = " + std::to_string(p.delay_steps) + " (the loop uses the nearest whole number)";
-    out.push_back(r);
-  }
+  // L of (4.22) is a whole number of control periods by its parameter kind (integer): no condition.
   return out;
 }
 

@@ -49,8 +49,13 @@ TEST(Abftsmc, RhoAndTdeAndDelayConditionsFailWhenBroken) {
   EXPECT_FALSE(tde->holds);
   EXPECT_LT(tde->margin, 0);
   // delay_steps is an integer parameter (issue 17 #9): a fraction is refused when set, not only flagged.
-  EXPECT_ANY_THROW(make({{"delay_steps", {2.5}}}));
-  EXPECT_TRUE(ch34::findCondition(make({{"delay_steps", {3}}})->conditions(), "delay_whole")->holds);
+  try {
+    make({{"delay_steps", {2.5}}});
+    ADD_FAILURE() << "delay_steps = 2.5 was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("'delay_steps' = 2.5 is not a whole number"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(make({{"delay_steps", {3}}}));
 }
 
 TEST(Abftsmc, OneStepMatchesLaw424WithTheTimeDelayEstimate) {

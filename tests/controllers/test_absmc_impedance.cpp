@@ -9,6 +9,8 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <vector>
 
 namespace {
@@ -113,11 +115,9 @@ TEST(AbsmcImpedanceLaw, DesiredInertiaEntersTheForceTerms) {
   std::vector<double> sig(c.signals().size());
   c.compute(u.in(0), tau, sig);
   const auto names = c.signals();
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (names[i].name == "bd_y") {
-      EXPECT_NEAR(sig[i], 0.5 * (40 + 40), 1e-12);
-    }
-  }
+  const auto bd = std::find_if(names.begin(), names.end(), [](const auto& s) { return s.name == "bd_y"; });
+  ASSERT_NE(bd, names.end()) << "no signal bd_y";
+  EXPECT_NEAR(sig[static_cast<std::size_t>(bd - names.begin())], 0.5 * (40 + 40), 1e-12);
   // No task reference: a fault, never a silent use of the joint slots.
   const ControlInput none{0, u.q, u.qd, u.qdd, u.zero, u.zero, u.zero, u.zero, u.tauPrev, u.F};
   EXPECT_EQ(c.compute(none, tau, sig), rl::ctrl::ControlStatus::fault);
