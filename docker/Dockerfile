@@ -106,4 +106,7 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
   CMD bash -c 'exec 3<>/dev/tcp/127.0.0.1/8080 && printf "GET /api/health HTTP/1.0\r\nHost: localhost\r\n\r\n" >&3 && read -r -t 5 _ status _ <&3 && test "$status" = 200'
 # Bound to every address of the container: labd's multi-user safe default applies (it starts
 # once an admin exists; docker/README.md shows how to create the first one).
-CMD ["labd", "--bind", "0.0.0.0", "--port", "8080", "--db", "/var/lib/robustlab/robustlab.db", "--web", "/opt/robustlab/web/dist"]
+# Bound to every interface of the container (a published port reaches it only that way). labd has no
+# sign-in yet, so it asks for --trust-network: publish the port on the host's loopback (compose.yaml
+# does) or behind a proxy that signs users in.
+CMD ["labd", "--bind", "0.0.0.0", "--trust-network", "--port", "8080", "--db", "/var/lib/robustlab/robustlab.db", "--web", "/opt/robustlab/web/dist"]

@@ -20,7 +20,7 @@ services:
     ports:
       # host:container. Behind the reverse proxy below, publish it on the loopback only:
       # "127.0.0.1:8080:8080", or remove it (the proxy reaches labd over the compose network).
-      - "8080:8080"
+      - "127.0.0.1:8080:8080"
     volumes:
       - robustlab-data:/var/lib/robustlab
       # - ./cool_arm.json:/etc/robustlab/cool_arm.json:ro  # the real arm: its calibrated configuration
@@ -31,6 +31,7 @@ services:
     command:
       - labd
       - --bind=0.0.0.0
+      - --trust-network  # no sign-in in labd yet: the port is published on the host's loopback above
       - --port=8080
       - --db=/var/lib/robustlab/robustlab.db
       - --web=/opt/robustlab/web/dist

@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   std::string armConfig = hw::defaultArmConfigPath();
   app.add_option("--port", opt.port, "TCP port (0: any free port)")->capture_default_str();
   app.add_option("--bind", opt.bind, "address to listen on")->capture_default_str();
+  bool trustNetwork = false;
+  app.add_flag("--trust-network", trustNetwork,
+               "listen beyond loopback although labd has no sign-in: everyone who can reach the port may "
+               "start, stop and delete runs (an isolated lab network, or a proxy that signs users in)");
   app.add_option("--db", dbPath, "SQLite database file (its directory is created)")->capture_default_str();
   app.add_option("--web", webDir, "directory of the built dashboard (default: the source tree's web/dist)");
   app.add_option("--allow-origin", opt.allowedOrigins,
@@ -116,13 +120,21 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
+    // Nothing beyond this machine without sign-in, unless the operator says the network is trusted.
+    const auto bound = boost::asio::ip::make_address(opt.bind);
+    if (!bound.is_loopback() && !trustNetwork) {
+      std::cerr << "labd: --bind " << opt.bind << " would let anyone who can reach this machine start, stop and "
+                << "delete runs" << (hardware ? " and move the arm" : "") << ": labd has no sign-in. Bind "
+                << "127.0.0.1 (the default) or ::1, or add --trust-network if every user of this network may "
+                << "do that.\n";
+      return 2;
+    }
     server::RunManager runs(database, limits);
     server::Api api(lib, runs, database, web, hardware.get());
     api.services().exercises = exerciseService.get();
     server::HttpServer http(api, runs, opt);
     http.listen();
     std::cout << "RobustLab listening on " << http.url() << std::endl;
-    const auto bound = boost::asio::ip::make_address(opt.bind);
     if (bound.is_unspecified())
       std::cout << "labd: WARNING: listening on every network interface (" << opt.bind
                 << "): anyone who can reach this machine on port " << http.port()

@@ -201,9 +201,13 @@ Response postRunStore(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
   if (auto live = svc.runs.find(id); live && live->storeFailed()) {
     if (auto problem = svc.runs.storageProblem()) throw ApiError(503, "storage_error", *problem);
+    const int before = live->storeAttempts();
     svc.runs.retryStore(id);
-    // Wait a little for the outcome, so that the answer carries it.
-    for (int i = 0; i < 250 && !live->stored(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    // Wait briefly (this holds a worker) for the outcome, so that the answer usually carries it;
+    // otherwise 202: GET /api/runs/{id} says "stored" once it is.
+    for (int i = 0; i < 50 && live->storeAttempts() == before; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (live->storeAttempts() != before && !live->stored())
+      throw ApiError(503, "storage_error", "storing run " + std::to_string(id) + " failed again: " + live->final().cause);
     return jsonResponse(live->stored() ? 200 : 202,
                         {{"stored", live->stored()}, {"status", live->final().status}, {"cause", live->final().cause}});
   }

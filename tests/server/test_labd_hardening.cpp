@@ -561,8 +561,15 @@ TEST(LabdStorage, AFailedStoreEndsTheRunFailedAndKeepsItsSamples) {
   EXPECT_EQ(csv.status, 200);
   EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), expected + 1);
   // A retry on a disk that is still full fails again, clearly.
-  const auto retry = post(p, "/api/runs/" + std::to_string(id) + "/store", json::object());
-  EXPECT_TRUE(retry.status == 202 || retry.status == 503) << retry.status << " " << retry.body;
+  auto retry = post(p, "/api/runs/" + std::to_string(id) + "/store", json::object());
+  for (int i = 0; i < 100 && retry.status == 202; ++i) {  // a loaded machine: the outcome came later
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    retry = post(p, "/api/runs/" + std::to_string(id) + "/store", json::object());
+  }
+  EXPECT_EQ(retry.status, 503) << retry.body;
+  EXPECT_EQ(retry.j().value("error", ""), "storage_error") << retry.body;
+  EXPECT_NE(retry.j().value("detail", "").find("failed again"), std::string::npos) << retry.body;
+  EXPECT_FALSE(get(p, "/api/runs/" + std::to_string(id)).j()["stored"].get<bool>());
   EXPECT_EQ(get(p, "/api/health").status, 200);
   ASSERT_TRUE(d.alive());
 }
@@ -680,9 +687,20 @@ TEST(LabdBind, IPv6InBracketsAndAWarningForEveryInterface) {
   const auto db = tempDb("bind");
   auto [code, text] = runLabd({"--port", "0", "--db", db.string(), "--bind", "::1"}, 3);
   EXPECT_NE(text.find("http://[::1]:"), std::string::npos) << text;
-  auto [code2, text2] = runLabd({"--port", "0", "--db", db.string(), "--bind", "0.0.0.0"}, 3);
+  auto [code2, text2] = runLabd({"--port", "0", "--db", db.string(), "--bind", "0.0.0.0", "--trust-network"}, 3);
   EXPECT_NE(text2.find("every network interface"), std::string::npos) << text2;
   EXPECT_NE(text2.find("http://127.0.0.1:"), std::string::npos) << text2;
   (void)code;
   (void)code2;
+}
+
+// Security by default: without sign-in, nothing beyond loopback unless the operator says so.
+TEST(LabdBind, BeyondLoopbackWithoutSignInIsRefused) {
+  const auto db = tempDb("bindrefused");
+  for (const char* address : {"0.0.0.0", "::"}) {
+    auto [code, text] = runLabd({"--port", "0", "--db", db.string(), "--bind", address}, 10);
+    EXPECT_EQ(code, 2) << address << ": " << text;
+    EXPECT_NE(text.find("--trust-network"), std::string::npos) << text;
+    EXPECT_EQ(text.find("listening on"), std::string::npos) << "it listened: " << text;
+  }
 }
