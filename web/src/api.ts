@@ -1,5 +1,5 @@
 // Thin client for labd's HTTP API (docs/api.md). All URLs root-absolute.
-import { apiErrorFrom } from './lib/errors';
+import { call, wsUrlOf } from './lib/http';
 import type { HardwareStatus } from './lib/hardware';
 import type {
   CompareResult,
@@ -11,19 +11,6 @@ import type {
   Scenario,
   SeriesResult,
 } from './lib/types';
-
-async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: { Accept: 'application/json' } };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    (init.headers as Record<string, string>)['Content-Type'] = 'application/json';
-  }
-  const res = await fetch(url, init);
-  const text = await res.text();
-  if (!res.ok) throw apiErrorFrom(res.status, text);
-  if (res.status === 204 || text === '') return undefined as T;
-  return JSON.parse(text) as T;
-}
 
 export type StartRequest = {
   scenario: string;
@@ -81,6 +68,5 @@ export const links = {
 };
 
 export function wsUrl(id: number): string {
-  const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${proto}//${location.host}/ws/runs/${id}`;
+  return wsUrlOf(`/ws/runs/${id}`);
 }

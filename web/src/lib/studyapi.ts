@@ -1,19 +1,6 @@
 // labd's study endpoints (docs/api.md "Studies"), beside the run API of api.ts.
-import { apiErrorFrom } from './errors';
+import { call, wsUrlOf } from './http';
 import type { StudyProgress, StudyRun, StudyRunDetail, StudySummary } from './studies';
-
-async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: { Accept: 'application/json' } };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    (init.headers as Record<string, string>)['Content-Type'] = 'application/json';
-  }
-  const res = await fetch(url, init);
-  const text = await res.text();
-  if (!res.ok) throw apiErrorFrom(res.status, text);
-  if (res.status === 204 || text === '') return undefined as T;
-  return JSON.parse(text) as T;
-}
 
 /** labd sends at most this many runs per page */
 const PAGE = 20000;
@@ -43,8 +30,7 @@ export const studyLinks = {
 
 /** Follows a study's progress (/ws/studies/{id}) until its "end" frame; returns a function that stops. */
 export function watchStudy(id: number, onFrame: (f: StudyProgress) => void, onClose: () => void): () => void {
-  const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
-  const ws = new WebSocket(`${proto}//${location.host}/ws/studies/${id}`);
+  const ws = new WebSocket(wsUrlOf(`/ws/studies/${id}`));
   let closed = false;
   ws.onmessage = (e) => {
     try {

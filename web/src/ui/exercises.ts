@@ -7,7 +7,7 @@
 import katex from 'katex';
 import 'katex/dist/katex.min.css';
 import './exercises.css';
-import { apiErrorFrom, errorMessage } from '../lib/errors';
+import { errorMessage } from '../lib/errors';
 import {
   cellState,
   filterStudents,
@@ -26,19 +26,8 @@ import {
 } from '../lib/exercises';
 import { renderInstructions } from '../lib/exercises-markdown';
 import { fmtDate } from '../lib/format';
+import { call } from '../lib/http';
 import { clear, h, toast } from './dom';
-
-async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: { Accept: 'application/json' } };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    (init.headers as Record<string, string>)['Content-Type'] = 'application/json';
-  }
-  const res = await fetch(url, init);
-  const text = await res.text();
-  if (!res.ok) throw apiErrorFrom(res.status, text);
-  return JSON.parse(text) as T;
-}
 
 const enc = encodeURIComponent;
 
