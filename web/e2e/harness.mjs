@@ -113,6 +113,33 @@ export function tap() {
   return { step, counts: () => ({ passed, failed }), noteFailure: () => failed++, onFail: (f) => (failHook = f) };
 }
 
+/**
+ * The end of every e2e script, after its try block: an error thrown outside a step (starting
+ * labd or the browser, a helper between steps) is reported as "not ok - setup: …" and counts as
+ * a failure (a step's own error is already reported); then the browser is closed, the server
+ * stopped, the counts printed, and the process exits 1 on any failure or when no step passed.
+ *   let error; try { … } catch (e) { error = e ?? new Error('thrown: undefined'); }
+ *   await finish(t, { error, browser, server, name: 'exercises e2e' });
+ */
+export async function finish(t, { error = null, browser = null, server = null, name = 'e2e', note = '' } = {}) {
+  if (error) {
+    if (t.counts().failed === 0) {
+      t.noteFailure();
+      console.log(`not ok - setup: ${String(error?.stack ?? error)}`);
+    }
+    if (server) console.log(`--- server log (tail) ---\n${server.log().slice(-3000)}`);
+  }
+  try {
+    if (browser) await browser.close();
+  } catch {
+    /* the browser is gone already */
+  }
+  server?.stop();
+  const { passed, failed } = t.counts();
+  console.log(`# ${name}: ${passed} passed, ${failed} failed${note}`);
+  process.exit(failed || passed === 0 ? 1 : 0);
+}
+
 export const assert = (c, msg) => {
   if (!c) throw new Error(msg);
 };

@@ -10,7 +10,7 @@
 //   (≥ 30 fps median, no task over 50 ms, gain entry → marker ≤ 200 ms).
 import fs from 'node:fs';
 import os from 'node:os';
-import { assert, launch, preflight, startServer, tap } from './harness.mjs';
+import { assert, launch, preflight, startServer, finish, tap } from './harness.mjs';
 
 preflight({ mockAllowed: false });
 const arg = (n, d) => {
@@ -19,9 +19,11 @@ const arg = (n, d) => {
 };
 const duration = Number(arg('duration', '60'));
 const controller = arg('controller', 'iadsc');
-const { step, counts, noteFailure } = tap();
+const t = tap();
+const { step } = t;
 let server = null;
 let browser = null;
+let error = null;
 const out = { scenario: 'ch2-cool-tracking', controller, duration, cores: os.cpus().length, load_before: os.loadavg() };
 try {
   server = await startServer();
@@ -129,18 +131,6 @@ try {
   });
   if (process.env.E2E_PERF_OUT) fs.writeFileSync(process.env.E2E_PERF_OUT, JSON.stringify(out, null, 1) + '\n');
 } catch (e) {
-  if (counts().failed === 0) {
-    noteFailure();
-    console.log(`not ok - setup: ${String(e?.stack ?? e)}`);
-  }
-} finally {
-  try {
-    if (browser) await browser.close();
-  } catch {
-    /* ignore */
-  }
-  server?.stop();
+  error = e ?? new Error('thrown: undefined');
 }
-const { passed, failed } = counts();
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+await finish(t, { error, browser, server, name: 'live view benchmark' });

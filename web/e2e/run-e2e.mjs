@@ -10,14 +10,16 @@
 //   CHROMIUM=/usr/bin/chromium  E2E_SCREENSHOT=../docs/dashboard.png  E2E_SHOTS_DIR=dir  E2E_HEADFUL=1
 import fs from 'node:fs';
 import path from 'node:path';
-import { assert, contrastFailures, launch, preflight, startServer, tap, useMock, webDir } from './harness.mjs';
+import { assert, contrastFailures, launch, preflight, startServer, finish, tap, useMock, webDir } from './harness.mjs';
 
 preflight();
 const shot = path.resolve(webDir, process.env.E2E_SCREENSHOT || '../docs/dashboard.png');
 const shotsDir = process.env.E2E_SHOTS_DIR;
-const { step, counts, noteFailure, onFail } = tap();
+const t = tap();
+const { step, onFail } = t;
 let server = null;
 let browser = null;
+let error = null;
 
 const runsTotal = async () => (await (await fetch(`${server.base}/api/runs?limit=1`)).json()).total;
 const getRun = async (id) => (await fetch(`${server.base}/api/runs/${id}`)).json();
@@ -574,19 +576,6 @@ try {
     assert(real.length === 0, `console errors:\n${real.join('\n')}`);
   });
 } catch (e) {
-  if (counts().failed === 0) {
-    noteFailure();
-    console.log(`not ok - setup: ${String(e?.stack ?? e)}`);
-  }
-  if (server) console.log(`--- server log (tail) ---\n${server.log().slice(-3000)}`);
-} finally {
-  try {
-    if (browser) await browser.close();
-  } catch {
-    /* ignore */
-  }
-  server?.stop();
+  error = e ?? new Error('thrown: undefined');
 }
-const { passed, failed } = counts();
-console.log(`${passed} passed, ${failed} failed${useMock ? ' (mock labd)' : ''}`);
-process.exit(failed ? 1 : 0);
+await finish(t, { error, browser, server, name: 'dashboard e2e', note: useMock ? ' (mock labd)' : '' });

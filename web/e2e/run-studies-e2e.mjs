@@ -6,12 +6,14 @@
 // gains" opens the run set-up with the selected run's gains.
 //
 //   LABD_BIN=/path/to/labd node e2e/run-studies-e2e.mjs
-import { assert, launch, preflight, startServer, tap } from './harness.mjs';
+import { assert, launch, preflight, startServer, finish, tap } from './harness.mjs';
 
 preflight({ mockAllowed: false });
-const { step, counts, onFail } = tap();
+const t = tap();
+const { step, onFail } = t;
 let server = null;
 let browser = null;
+let error = null;
 
 const study = {
   id: 'e2e-tiny',
@@ -38,8 +40,19 @@ try {
   const page = await browser.newPage({ viewport: { width: 1280, height: 1000 } });
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
-  // (the one 400 is the bad study this test sends on purpose)
-  page.on('console', (m) => m.type() === 'error' && !/status of 400/.test(m.text()) && errors.push(m.text()));
+  // One console error is expected: the 400 of the bad study this test sends on purpose (POST
+  // /api/studies, while `badStudy` is open). Any other — another 400 included — is a failure.
+  let badStudy = false;
+  let bad400 = 0;
+  page.on('console', (m) => {
+    if (m.type() !== 'error') return;
+    const url = m.location()?.url ?? '';
+    if (badStudy && bad400 === 0 && /status of 400/.test(m.text()) && new URL(url, server.base).pathname === '/api/studies') {
+      bad400++;
+      return;
+    }
+    errors.push(`${m.text()} (${url})`);
+  });
   onFail(async () => console.log(`  server log:\n${server.log().slice(-2000)}\n  page errors: ${errors.join('\n')}`));
   let id = 0;
 
@@ -47,9 +60,13 @@ try {
     await page.goto(`${server.base}/#/studies`);
     await page.locator('#study-json').waitFor();
     await page.locator('#study-json').fill('{"id": "x", "scenario": "ch2-regulation", "controller": "nope", "design": {}}');
+    badStudy = true;
     await page.locator('#study-start').click();
     await page.locator('#study-error:not([hidden])').waitFor();
+    await page.waitForTimeout(200);
+    badStudy = false;
     assert(/nope/.test(await page.textContent('#study-error')), 'the error names the unknown controller');
+    assert(bad400 === 1, `the bad study's 400 was logged once (${bad400}); other errors: ${errors.join('; ')}`);
     await page.locator('#study-json').fill(JSON.stringify(study));
     await page.locator('#study-start').click();
     await page.waitForFunction(() => /^#\/studies\/\d+$/.test(location.hash));
@@ -115,12 +132,7 @@ try {
   await step('no page errors', async () => {
     assert(errors.length === 0, errors.join('\n'));
   });
-} catch {
-  /* reported by the step */
-} finally {
-  await browser?.close();
-  server?.stop();
-  const { passed, failed } = counts();
-  console.log(`# studies e2e: ${passed} passed, ${failed} failed`);
-  process.exit(failed || passed === 0 ? 1 : 0);
+} catch (e) {
+  error = e ?? new Error('thrown: undefined');
 }
+await finish(t, { error, browser, server, name: 'studies e2e' });
