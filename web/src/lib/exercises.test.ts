@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { cellState, filterStudents, gainProblem, measuredText, parseGain, type ClassGrades } from './exercises';
+import { afterSubmit, attemptRequest, cellState, filterStudents, gainProblem, measuredText, parseGain, parseOverride, standingText, taskBackends, whereText, type ClassGrades, type Submission } from './exercises';
 import { renderInstructions } from './exercises-markdown';
 
 describe('exercise instructions', () => {
@@ -53,5 +53,57 @@ describe('exercise forms and grades', () => {
     expect(filterStudents(g, '', 'e/t', 'none').map((s) => s.name)).toEqual(['bob']);
     expect(filterStudents(g, '', 'e/t', 'passed').map((s) => s.name)).toEqual(['alice']);
     expect(cellState(undefined)).toBe('none');
+  });
+});
+
+describe('where a task runs and what the Run button sends', () => {
+  it('a hardware task runs on the arm in real time', () => {
+    const t = { backend: 'hardware', simulation_allowed: false };
+    expect(taskBackends(t)).toEqual(['hardware']);
+    expect(whereText(t)).toBe('On the arm');
+    expect(attemptRequest('hardware', 'ibsmc', { c1: [6] })).toEqual({ controller: 'ibsmc', params: { c1: [6] }, backend: 'hardware', mode: 'realtime' });
+  });
+  it('a hardware task that allows simulation offers both, the arm first', () => {
+    const t = { backend: 'hardware', simulation_allowed: true };
+    expect(taskBackends(t)).toEqual(['hardware', 'sim']);
+    expect(whereText(t)).toBe('On the arm or in simulation (choose below)');
+    expect(attemptRequest('sim', 'ibsmc', {})).toEqual({ controller: 'ibsmc', params: {}, backend: 'sim', mode: 'fast' });
+  });
+  it('a simulation task runs fast in simulation', () => {
+    const t = { backend: 'simulation', simulation_allowed: false };
+    expect(taskBackends(t)).toEqual(['sim']);
+    expect(whereText(t)).toBe('In simulation');
+  });
+});
+
+describe('submissions left', () => {
+  const s = { id: 3 } as Submission;
+  it('counts down after each submission and stops at 0', () => {
+    let you = { submissions_used: 1, submissions_left: 2 as number | null, latest: null as Submission | null };
+    expect(standingText(you)).toBe('2 submissions left');
+    you = afterSubmit(you, s);
+    expect(you).toEqual({ submissions_used: 2, submissions_left: 1, latest: s });
+    expect(standingText(you)).toBe('1 submission left');
+    you = afterSubmit(afterSubmit(you, s), s);
+    expect(you.submissions_left).toBe(0);
+  });
+  it('without a limit counts what was submitted', () => {
+    expect(standingText(afterSubmit({ submissions_used: 0, submissions_left: null, latest: null }, s))).toBe('1 submitted');
+    expect(standingText(undefined)).toBe('');
+  });
+});
+
+describe('override points', () => {
+  it('accepts a number in [0, max] and nothing (= remove the override)', () => {
+    expect(parseOverride(' 4.5 ', 7)).toEqual({ points: 4.5 });
+    expect(parseOverride('0', 7)).toEqual({ points: 0 });
+    expect(parseOverride('7', 7)).toEqual({ points: 7 });
+    expect(parseOverride('  ', 7)).toEqual({ points: null });
+  });
+  it('refuses what is not a finite number, or out of range, naming what is allowed', () => {
+    for (const bad of ['abc', '4 points', 'NaN', 'Infinity', '0x10', '1e999', '--1'])
+      expect(parseOverride(bad, 7)).toEqual({ error: expect.stringContaining('from 0 to 7') });
+    expect(parseOverride('8', 7)).toEqual({ error: '8 points is outside [0, 7]' });
+    expect(parseOverride('-1', 7)).toEqual({ error: '-1 points is outside [0, 7]' });
   });
 });

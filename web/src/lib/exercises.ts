@@ -166,3 +166,54 @@ export function filterStudents(
     return cellState(s.cells[column]) === state;
   });
 }
+
+/** Where a run of a task goes: labd's run backends. */
+export type RunBackend = 'hardware' | 'sim';
+export const BACKEND_WORDS: Record<RunBackend, string> = { hardware: 'On the arm', sim: 'In simulation' };
+
+/** The backends a task's runs may use, the task's own first (the default of the form). */
+export function taskBackends(t: Pick<ExerciseTask, 'backend' | 'simulation_allowed'>): RunBackend[] {
+  if (t.backend !== 'hardware') return ['sim'];
+  return t.simulation_allowed ? ['hardware', 'sim'] : ['hardware'];
+}
+
+/** The task's line on where it runs, as the Run button will send it. */
+export function whereText(t: Pick<ExerciseTask, 'backend' | 'simulation_allowed'>): string {
+  const b = taskBackends(t);
+  if (b.length > 1) return `${BACKEND_WORDS.hardware} or ${BACKEND_WORDS.sim.toLowerCase()} (choose below)`;
+  return BACKEND_WORDS[b[0]];
+}
+
+/** The body of POST /api/exercises/{id}/tasks/{task}/runs: a hardware run goes in real time. */
+export function attemptRequest(backend: RunBackend, controller: string, params: Record<string, number[]>) {
+  return { controller, params, backend, mode: backend === 'hardware' ? ('realtime' as const) : ('fast' as const) };
+}
+
+/** The "submissions left" line of a task ('' without a standing). */
+export function standingText(you: ExerciseTask['you']): string {
+  if (!you) return '';
+  if (you.submissions_left === null) return `${you.submissions_used} submitted`;
+  return you.submissions_left === 1 ? '1 submission left' : `${you.submissions_left} submissions left`;
+}
+
+/** The standing after one more submission. */
+export function afterSubmit(you: NonNullable<ExerciseTask['you']>, s: Submission): NonNullable<ExerciseTask['you']> {
+  return {
+    submissions_used: you.submissions_used + 1,
+    submissions_left: you.submissions_left === null ? null : Math.max(0, you.submissions_left - 1),
+    latest: s,
+  };
+}
+
+/**
+ * The instructor's override as typed: '' removes the override (points: null); otherwise a
+ * finite number in [0, max]. `error` says what was wrong and what is allowed.
+ */
+export function parseOverride(text: string, max: number): { points: number | null } | { error: string } {
+  const t = text.trim();
+  if (t === '') return { points: null };
+  const v = /^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$/.test(t) ? Number(t) : NaN;
+  if (!Number.isFinite(v)) return { error: `"${t}" is not a number; enter points from 0 to ${max}, or nothing to remove the override` };
+  if (v < 0 || v > max) return { error: `${t} points is outside [0, ${max}]` };
+  return { points: v };
+}

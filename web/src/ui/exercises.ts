@@ -9,12 +9,19 @@ import 'katex/dist/katex.min.css';
 import './exercises.css';
 import { errorMessage } from '../lib/errors';
 import {
+  BACKEND_WORDS,
+  afterSubmit,
+  attemptRequest,
   cellState,
   filterStudents,
   gainProblem,
   measuredText,
   parseGain,
+  parseOverride,
   pointsText,
+  standingText,
+  taskBackends,
+  whereText,
   type CellState,
   type ClassGrades,
   type ExerciseDetail,
@@ -22,12 +29,14 @@ import {
   type ExerciseSummary,
   type ExerciseTask,
   type Grade,
+  type RunBackend,
   type Submission,
 } from '../lib/exercises';
 import { renderInstructions } from '../lib/exercises-markdown';
 import { fmtDate } from '../lib/format';
 import { call } from '../lib/http';
-import { clear, h, toast } from './dom';
+import { api } from '../api';
+import { clear, confirmDialog, h, toast } from './dom';
 
 const enc = encodeURIComponent;
 
@@ -45,11 +54,12 @@ function markdown(md: string, cls = 'ex-md'): HTMLElement {
   return el;
 }
 
-async function waitEnded(id: number, onTick: (t: number) => void): Promise<{ status: string; cause?: string }> {
+/** Polls GET /api/runs/{id} until the run has ended; its end status and cause (diverged, failed: why). */
+async function waitEnded(id: number, onTick: (t: number, duration: number) => void): Promise<{ status: string; cause: string }> {
   for (;;) {
-    const r = await call<{ status: string; cause?: string; t_end?: number }>('GET', `/api/runs/${id}`);
-    if (r.status !== 'running') return r;
-    onTick(r.t_end ?? 0);
+    const r = await api.run(id);
+    if (r.status !== 'running') return { status: r.end?.status ?? r.status, cause: r.end?.cause ?? '' };
+    onTick(r.t, r.duration);
     await new Promise((res) => setTimeout(res, 250));
   }
 }
@@ -107,18 +117,31 @@ class TaskCard {
   private gradeBox = h('div', { class: 'ex-grade' });
   private runBtn = h('button', { type: 'button', class: 'btn btn-primary', 'data-action': 'run' }, 'Run');
   private submitBtn = h('button', { type: 'button', class: 'btn', 'data-action': 'submit', disabled: true }, 'Submit');
+  private backendSel: HTMLSelectElement | null = null;
+  private leftEl = h('div', { class: 'muted ex-left' });
   private inputs = new Map<string, HTMLInputElement>();
+  /** the ended run of the gains on the form, to submit; null once the gains change */
   private runId: number | null = null;
+  /** bumped by every change of the gains or the controller: a run of older gains is not submitted */
+  private formGen = 0;
+  private you: ExerciseTask['you'];
 
   constructor(private ex: ExerciseDetail, private task: ExerciseTask) {
     for (const c of task.controllers) this.controllerSel.append(h('option', { value: c }, ex.controllers_detail[c]?.name ?? c));
-    this.controllerSel.addEventListener('change', () => this.renderParams());
+    this.controllerSel.addEventListener('change', () => {
+      this.renderParams();
+      this.formChanged();
+    });
+    this.paramsBox.addEventListener('input', () => this.formChanged());
+    const backends = taskBackends(task);
+    if (backends.length > 1) {
+      this.backendSel = h('select', { class: 'ex-backend', 'aria-label': 'Where the run goes' }, backends.map((b) => h('option', { value: b }, BACKEND_WORDS[b])));
+      this.backendSel.addEventListener('change', () => this.formChanged());
+    }
     this.runBtn.addEventListener('click', () => void this.run());
     this.submitBtn.addEventListener('click', () => void this.submit());
-    if (!task.needs_run) {
-      this.submitBtn.disabled = false;
-      this.runBtn.hidden = true;
-    }
+    if (!task.needs_run) this.runBtn.hidden = true;
+    this.you = task.you;
     const you = task.you;
     const questions = task.questions.map((q) => this.questionField(q));
     this.el = h(
@@ -126,15 +149,16 @@ class TaskCard {
       { class: 'ex-task card', 'data-task': task.id },
       h('h3', null, task.title, ' ', h('span', { class: 'muted' }, `${task.max_points} points`)),
       markdown(task.instructions),
-      h('div', { class: 'muted' }, `${task.backend === 'hardware' ? 'On the arm' + (task.simulation_allowed ? ' (or its simulation)' : '') : 'Simulation'}, ${task.duration} s`, task.plant ? `; plant: ${task.plant}` : ''),
+      h('div', { class: 'muted ex-where' }, `${whereText(task)}, ${task.duration} s`, task.plant ? `; plant: ${task.plant}` : ''),
       h('ul', { class: 'ex-criteria' }, task.criteria.map((c) => h('li', null, `${c.name} — ${c.points} pt`))),
       task.needs_run ? h('div', { class: 'ex-form' }, h('label', null, 'controller ', this.controllerSel), this.paramsBox) : null,
       questions.length ? h('div', { class: 'ex-questions' }, questions) : null,
-      h('div', { class: 'ex-actions' }, this.runBtn, this.submitBtn, this.status),
-      h('div', { class: 'muted ex-left' }, you ? (you.submissions_left === null ? `${you.submissions_used} submitted` : `${you.submissions_left} submissions left`) : ''),
+      h('div', { class: 'ex-actions' }, this.backendSel, this.runBtn, this.submitBtn, this.status),
+      this.leftEl,
       this.gradeBox,
     );
     this.renderParams();
+    this.showStanding();
     if (you?.latest) this.gradeBox.replaceChildren(h('div', { class: 'muted' }, `Your latest submission (${fmtDate(you.latest.submitted_at)}):`), gradeView(you.latest.grade, you.latest));
   }
 
@@ -179,6 +203,32 @@ class TaskCard {
     return h('label', { class: 'ex-param', title: p.description ?? '' }, `${p.symbol ?? p.name} `, inp, p.range ? h('span', { class: 'muted' }, ` [${p.range[0]}, ${p.range[1]}]`) : null);
   }
 
+  private get noneLeft(): boolean {
+    return this.you?.submissions_left === 0;
+  }
+
+  /** The "N submissions left" line, and Submit only with something to submit and a submission left. */
+  private showStanding(): void {
+    this.leftEl.textContent = standingText(this.you);
+    const ready = !this.task.needs_run || this.runId !== null;
+    this.submitBtn.disabled = !ready || this.noneLeft;
+    this.submitBtn.title = this.noneLeft ? 'You have used every submission of this task' : ready ? '' : 'Run the task with these gains first';
+  }
+
+  /** The gains or the controller changed: the run shown is no longer theirs. */
+  private formChanged(): void {
+    this.formGen++;
+    if (this.runId === null) return;
+    this.runId = null;
+    delete this.status.dataset.run;
+    this.status.append(h('span', { class: 'ex-stale' }, ' — the gains changed since: run again to submit'));
+    this.showStanding();
+  }
+
+  private backend(): RunBackend {
+    return (this.backendSel?.value as RunBackend | undefined) ?? taskBackends(this.task)[0];
+  }
+
   private params(): Record<string, number[]> | string {
     const c = this.ex.controllers_detail[this.controllerSel.value];
     const out: Record<string, number[]> = {};
@@ -197,17 +247,23 @@ class TaskCard {
       this.status.textContent = params;
       return;
     }
+    const gen = this.formGen;
+    const backend = this.backend();
+    const where = BACKEND_WORDS[backend].toLowerCase();
     this.runBtn.disabled = true;
-    this.submitBtn.disabled = true;
+    this.runId = null;
+    this.showStanding();
     delete this.status.dataset.run;
     try {
-      const r = await call<{ id: number }>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/runs`, { controller: this.controllerSel.value, params, mode: 'fast' });
-      this.runId = r.id;
-      this.status.textContent = `run ${r.id} running…`;
-      const end = await waitEnded(r.id, (t) => (this.status.textContent = `run ${r.id}: t = ${t.toFixed(2)} s`));
-      clear(this.status, `run ${r.id} ${end.status}${end.cause ? ` (${end.cause})` : ''} `, h('a', { href: `#/run/${r.id}` }, 'open'));
+      const r = await call<{ id: number }>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/runs`, attemptRequest(backend, this.controllerSel.value, params));
+      this.status.textContent = `run ${r.id} ${where}: starting…`;
+      const end = await waitEnded(r.id, (t, duration) => (this.status.textContent = `run ${r.id} ${where}: t = ${t.toFixed(2)} of ${duration} s`));
+      clear(this.status, `run ${r.id} ${where}: ${end.status}${end.cause ? ` (${end.cause})` : ''} `, h('a', { href: `#/run/${r.id}` }, 'open'));
       this.status.dataset.run = String(r.id);
-      this.submitBtn.disabled = false;
+      this.status.dataset.end = end.status;
+      if (gen === this.formGen) this.runId = r.id;
+      else this.status.append(h('span', { class: 'ex-stale' }, ' — the gains changed while it ran: run again to submit'));
+      this.showStanding();
     } catch (err) {
       this.status.textContent = errorMessage(err, 'Run');
     } finally {
@@ -222,15 +278,20 @@ class TaskCard {
       if (v !== null) answers[id] = v;
     }
     const body: Record<string, unknown> = { answers };
-    if (this.task.needs_run) body.run = this.runId;
+    if (this.task.needs_run) {
+      if (this.runId === null) return this.showStanding();
+      body.run = this.runId;
+    }
     this.submitBtn.disabled = true;
     try {
       const s = await call<Submission>('POST', `/api/exercises/${enc(this.ex.id)}/tasks/${enc(this.task.id)}/submissions`, body);
       this.gradeBox.replaceChildren(gradeView(s.grade, s));
+      if (this.you) this.you = afterSubmit(this.you, s);
       toast(s.passed ? 'Submitted: passed' : 'Submitted: not passed', s.passed ? 'ok' : 'info');
     } catch (err) {
       this.status.textContent = errorMessage(err, 'Submit');
-      this.submitBtn.disabled = false;
+    } finally {
+      this.showStanding();
     }
   }
 }
@@ -323,7 +384,7 @@ export class ExercisesView {
             const cell = s.cells[c.key];
             const st = cellState(cell);
             return h('td', { class: `cell ${st}`, 'data-cell': c.key },
-              cell ? h('a', { href: cell.run ? `#/run/${cell.run}` : '#', title: cell.late ? 'late' : '' }, measuredText(cell.points), cell.overridden ? '*' : '', cell.late ? ' (late)' : '') : '—',
+              cell ? h(cell.run ? 'a' : 'span', { href: cell.run ? `#/run/${cell.run}` : null, class: 'ex-points', title: cell.late ? 'late' : '' }, measuredText(cell.points), cell.overridden ? '*' : '', cell.late ? ' (late)' : '') : '—',
               cell ? h('button', { type: 'button', class: 'btn btn-xs', title: 'override the points', onclick: () => void this.override(cell.submission, cell.max_points, cls) }, '✎') : null);
           }),
           h('td', { class: 'num' }, measuredText(s.total))));
@@ -341,11 +402,27 @@ export class ExercisesView {
   }
 
   private async override(submission: number, max: number, cls: string): Promise<void> {
-    const p = prompt(`Points (0–${max}; empty to remove the override)`);
-    if (p === null) return;
-    const comment = p.trim() === '' ? '' : prompt('Why (shown to the student)') ?? '';
+    const typed = prompt(`Points from 0 to ${max} (leave empty to remove the override and give back the graded points)`);
+    if (typed === null) return;
+    const parsed = parseOverride(typed, max);
+    if ('error' in parsed) {
+      toast(`Override: ${parsed.error}.`, 'error');
+      return;
+    }
+    let comment = '';
+    if (parsed.points === null) {
+      if (!(await confirmDialog('Remove the override?', 'The submission gets the points of its grade again.', 'Remove the override'))) return;
+    } else {
+      const why = prompt('Why (shown to the student)');
+      if (why === null) return;
+      comment = why.trim();
+      if (!comment) {
+        toast('Override: say why (the student sees it); nothing was changed.', 'error');
+        return;
+      }
+    }
     try {
-      await call('PATCH', `/api/submissions/${submission}`, { points: p.trim() === '' ? null : Number(p), comment });
+      await call('PATCH', `/api/submissions/${submission}`, { points: parsed.points, comment });
       await this.show(['class', cls]);
     } catch (err) {
       toast(errorMessage(err, 'Override'), 'error');
