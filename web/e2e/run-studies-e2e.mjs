@@ -129,6 +129,21 @@ try {
     assert((await page.inputValue('#controller')) === 'smc', 'the controller of the study');
   });
 
+  await step('Delete is off while a study runs ("Cancel the study first") and back once it is cancelled', async () => {
+    assert(!(await page.locator('#study-delete').isDisabled()), 'no block on a complete study');
+    const big = { ...study, id: 'e2e-big', duration: 20, design: { ...study.design, gains: { k: [4, 6, 8, 10, 12], W: [50, 60, 70, 80, 90, 100] } } };
+    const res = await fetch(`${server.base}/api/studies`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(big) });
+    assert(res.ok, `POST the big study: ${res.status} ${await res.text()}`);
+    const bigId = (await res.json()).id;
+    await page.goto(`${server.base}/#/studies/${bigId}`);
+    await page.locator('#study-detail[data-status="running"], #study-detail[data-status="queued"]').waitFor({ timeout: 20000 });
+    assert(await page.locator('#study-delete').isDisabled(), 'Delete is disabled while it runs');
+    assert((await page.getAttribute('#study-delete', 'title')) === 'Cancel the study first', 'its title says why');
+    await page.locator('#study-cancel').click();
+    await page.locator('#study-detail[data-status="interrupted"]').waitFor({ timeout: 60000 });
+    assert(!(await page.locator('#study-delete').isDisabled()), 'Delete is back once cancelled');
+  });
+
   await step('no page errors', async () => {
     assert(errors.length === 0, errors.join('\n'));
   });

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { bestRun, gainAxes, heatMap, histogram, measures, objectiveLabel, paretoFront, percent, pointRuns, shares, type StudyRun } from './studies';
+import { bestRun, deleteBlocked, gainAxes, heatMap, histogram, measures, objectiveLabel, paretoFront, percent, pointRuns, shares, type StudyRun } from './studies';
 
 function run(i: number, over: Partial<StudyRun> = {}): StudyRun {
   return {
@@ -111,5 +111,13 @@ describe('shares, heat map, histogram', () => {
   it('finds the best feasible run and the runs of its gain point', () => {
     expect(bestRun(runs)!.index).toBe(3);
     expect(pointRuns(runs, 1).map((r) => r.index)).toEqual([2, 3]);
+  });
+});
+
+describe('deleting a study', () => {
+  it('is blocked while it runs or waits, with the reason', () => {
+    expect(deleteBlocked('running')).toBe('Cancel the study first');
+    expect(deleteBlocked('queued')).toBe('Cancel the study first');
+    for (const st of ['complete', 'interrupted', 'failed']) expect(deleteBlocked(st)).toBe('');
   });
 });

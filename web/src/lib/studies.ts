@@ -310,6 +310,11 @@ export function gainsText(params: Record<string, number>): string {
 }
 
 /** "1 m 05 s" for an ETA in seconds. */
+/** A study still running or queued cannot be deleted: labd refuses; the page says to cancel it first. */
+export function deleteBlocked(status: string): string {
+  return status === 'running' || status === 'queued' ? 'Cancel the study first' : '';
+}
+
 export function etaText(s: number): string {
   if (!Number.isFinite(s) || s <= 0) return '—';
   if (s < 60) return `${Math.ceil(s)} s`;

@@ -6,6 +6,7 @@ import { errorMessage } from '../lib/errors';
 import { fmtNum } from '../lib/format';
 import {
   bestRun,
+  deleteBlocked,
   etaText,
   gainAxes,
   gainsText,
@@ -204,6 +205,9 @@ export class StudyDetail {
     if (f.error) parts.push(`failed: ${f.error}`);
     this.progressText.textContent = parts.join(' · ');
     this.cancelBtn.hidden = !running;
+    const blocked = deleteBlocked(f.status);
+    this.deleteBtn.disabled = blocked !== '';
+    this.deleteBtn.title = blocked;
   }
 
   private renderResults(): void {
