@@ -67,6 +67,23 @@ export class XYPlot {
     const [y0, y1] = any ? paddedRange(ly, hy) : [-1, 1];
     const X = (v: number) => L + ((v - x0) / (x1 - x0)) * pw;
     const Y = (v: number) => T + ph - ((v - y0) / (y1 - y0)) * ph;
+    /** Strokes the points in order; a NaN in x or y lifts the pen (a gap in the path). */
+    const polyline = (p: { x: ArrayLike<number>; y: ArrayLike<number> }) => {
+      ctx.beginPath();
+      let pen = false;
+      for (let i = 0; i < p.x.length; i++) {
+        const vx = p.x[i];
+        const vy = p.y[i];
+        if (Number.isNaN(vx) || Number.isNaN(vy)) {
+          pen = false;
+          continue;
+        }
+        if (pen) ctx.lineTo(X(vx), Y(vy));
+        else ctx.moveTo(X(vx), Y(vy));
+        pen = true;
+      }
+      ctx.stroke();
+    };
     ctx.font = '12px system-ui, sans-serif';
     ctx.strokeStyle = c.grid;
     ctx.fillStyle = c.axis;
@@ -132,39 +149,13 @@ export class XYPlot {
       ctx.strokeStyle = c.ref;
       ctx.lineWidth = 1.25;
       ctx.setLineDash([6, 4]);
-      ctx.beginPath();
-      let pen = false;
-      for (let i = 0; i < ref.x.length; i++) {
-        const vx = ref.x[i];
-        const vy = ref.y[i];
-        if (vx !== vx || vy !== vy) {
-          pen = false;
-          continue;
-        }
-        if (pen) ctx.lineTo(X(vx), Y(vy));
-        else ctx.moveTo(X(vx), Y(vy));
-        pen = true;
-      }
-      ctx.stroke();
+      polyline(ref);
     }
     ctx.setLineDash([]);
     if (d && d.x.length) {
       ctx.strokeStyle = '#4da3ff';
       ctx.lineWidth = 1.25;
-      ctx.beginPath();
-      let pen = false;
-      for (let i = 0; i < d.x.length; i++) {
-        const vx = d.x[i];
-        const vy = d.y[i];
-        if (vx !== vx || vy !== vy) {
-          pen = false;
-          continue;
-        }
-        if (pen) ctx.lineTo(X(vx), Y(vy));
-        else ctx.moveTo(X(vx), Y(vy));
-        pen = true;
-      }
-      ctx.stroke();
+      polyline(d);
       const n = d.x.length - 1;
       ctx.fillStyle = c.fg;
       ctx.beginPath();
