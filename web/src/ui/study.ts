@@ -13,7 +13,7 @@ import { StudyDetail, studyBadge } from './studydetail';
 export class StudyView {
   readonly el: HTMLElement;
   private listEl = h('div', { class: 'study-list', id: 'study-list' });
-  private jsonIn = h('textarea', { id: 'study-json', class: 'study-json', rows: 16, spellcheck: false, 'aria-label': 'The study as JSON (see docs/studies.md)' });
+  private jsonIn = h('textarea', { id: 'study-json', class: 'study-json', rows: 16, spellcheck: false, 'aria-label': 'The study as JSON' });
   private replaceIn = h('input', { type: 'checkbox', id: 'study-replace' });
   private startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'study-start' }, 'Run study');
   private errorEl = h('p', { class: 'error', id: 'study-error', role: 'alert', hidden: true });
