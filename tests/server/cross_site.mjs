@@ -154,18 +154,18 @@ try {
   });
 
   await step("labd's page cannot be framed by another origin (frame-ancestors 'none')", async () => {
+    // The frame's own response carries the refusal, and Chromium obeys it: the frame holds no dashboard.
+    const framed = page.waitForResponse((r) => r.url() === `${base}/` && r.frame() !== page.mainFrame(), { timeout: 10000 });
     await page.goto(`${evil}/frame.html`);
+    const res = await framed;
+    const csp = res.headers()['content-security-policy'] ?? '';
+    assert(/(^|;)\s*frame-ancestors 'none'\s*(;|$)/.test(csp), `labd's page has no frame-ancestors 'none': "${csp}"`);
+    assert((res.headers()['x-frame-options'] ?? '').toUpperCase() === 'DENY', `X-Frame-Options: ${res.headers()['x-frame-options']}`);
     await sleep(1000);
     const frame = page.frames().find((f) => f !== page.mainFrame());
     assert(frame, 'no iframe');
-    const url = frame.url();
-    let content = '';
-    try {
-      content = await frame.evaluate(() => document.body?.innerText || '');
-    } catch {
-      /* blocked frames may not be scriptable */
-    }
-    assert(!url.startsWith(base) || !/RobustLab|dashboard/i.test(content), `labd's page rendered in a frame: ${url} "${content.slice(0, 100)}"`);
+    assert(!frame.url().startsWith(base), `the frame shows labd's page: ${frame.url()}`);
+    assert((await frame.locator('#app').count()) === 0, "labd's dashboard (#app) rendered in the frame");
   });
 
   await step("labd's own page still starts a run (positive control)", async () => {
