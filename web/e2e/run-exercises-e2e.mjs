@@ -190,9 +190,9 @@ try {
     await page.goto(`${server.base}/#/exercises`);
     await page.goto(`${server.base}/#/exercises/class/-`);
     const cell = page.locator('[data-student="local"] [data-cell="03-robustness/tune"]');
-    await cell.locator('.ex-points').waitFor({ timeout: 20000 });
+    // (the table is rendered again from the reply: wait for the new one)
+    await cell.locator('span.ex-points').waitFor({ timeout: 20000 });
     assert((await cell.locator('a').count()) === 0, 'no link');
-    assert((await cell.locator('span.ex-points').count()) === 1, 'the points as text');
   });
 
   await step('a run that diverged says so, with its cause', async () => {
@@ -220,9 +220,9 @@ try {
     });
     await page.goto(`${server.base}/#/exercises`);
     await page.goto(`${server.base}/#/exercises/03-robustness`);
-    await task.locator('input[data-param="c1"]').waitFor();
+    // (the page is re-rendered from the routed reply: wait for it before the route goes)
+    await page.waitForFunction(() => document.querySelector('[data-task="tune"] .ex-left')?.textContent === '1 submission left');
     await page.unroute('**/api/exercises/03-robustness');
-    assert((await task.locator('.ex-left').innerText()) === '1 submission left', await task.locator('.ex-left').innerText());
     await runAndSubmit(page, 'tune', { c1: 6, c2: 6, W: 60 }, 1);
     assert((await task.locator('.ex-left').innerText()) === '0 submissions left', await task.locator('.ex-left').innerText());
     assert(await task.locator('[data-action=submit][disabled]').count(), 'Submit is disabled');
@@ -232,9 +232,18 @@ try {
   });
 
   await step('a hardware task runs on the arm in real time; one that allows simulation offers the choice', async () => {
+    // Exercise 7's tasks allow simulation; the same exercise as labd sends it with 'direct' on the arm only.
+    await page.route('**/api/exercises/07-servo-torque-control', async (route) => {
+      const res = await route.fetch();
+      const j = await res.json();
+      for (const t of j.tasks) if (t.id === 'direct') t.simulation_allowed = false;
+      await route.fulfill({ response: res, json: j });
+    });
     await page.goto(`${server.base}/#/exercises/07-servo-torque-control`);
     const direct = taskOf(page, 'direct');
+    const torque = taskOf(page, 'torque');
     await direct.locator('[data-action=run]').waitFor();
+    await page.unroute('**/api/exercises/07-servo-torque-control');
     assert((await direct.locator('.ex-where').innerText()).startsWith('On the arm, 12 s'), await direct.locator('.ex-where').innerText());
     assert((await direct.locator('select.ex-backend').count()) === 0, 'no choice when the task needs the arm');
     let req = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/tasks/direct/runs'));
@@ -242,31 +251,22 @@ try {
     let body = (await req).postDataJSON();
     assert(body.backend === 'hardware' && body.mode === 'realtime', `sent ${JSON.stringify(body)}`);
     await page.waitForFunction(() => /--hardware/.test(document.querySelector('[data-task="direct"] .ex-status')?.textContent ?? ''));
-    // The same exercise as labd would send it with simulation allowed for the torque task.
-    await page.route('**/api/exercises/07-servo-torque-control', async (route) => {
-      const res = await route.fetch();
-      const j = await res.json();
-      for (const t of j.tasks) if (t.id === 'torque') t.simulation_allowed = true;
-      await route.fulfill({ response: res, json: j });
-    });
-    await page.goto(`${server.base}/#/exercises`);
-    await page.goto(`${server.base}/#/exercises/07-servo-torque-control`);
-    const torque = taskOf(page, 'torque');
-    await torque.locator('select.ex-backend').waitFor();
-    await page.unroute('**/api/exercises/07-servo-torque-control');
+
     assert((await torque.locator('.ex-where').innerText()).startsWith('On the arm or in simulation (choose below), 12 s'), await torque.locator('.ex-where').innerText());
     const options = await torque.locator('select.ex-backend option').allInnerTexts();
     assert(JSON.stringify(options) === '["On the arm","In simulation"]', `choices ${options}`);
-    await torque.locator('select.ex-backend').selectOption('sim');
     req = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/tasks/torque/runs'));
     await torque.locator('[data-action=run]').click();
     body = (await req).postDataJSON();
-    assert(body.backend === 'sim' && body.mode === 'fast', `sent ${JSON.stringify(body)}`);
-    await torque.locator('select.ex-backend').selectOption('hardware');
+    assert(body.backend === 'hardware' && body.mode === 'realtime', `the arm by default: sent ${JSON.stringify(body)}`);
+    await page.waitForFunction(() => /--hardware/.test(document.querySelector('[data-task="torque"] .ex-status')?.textContent ?? ''));
+    await torque.locator('select.ex-backend').selectOption('sim');
     req = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/tasks/torque/runs'));
     await torque.locator('[data-action=run]:not([disabled])').click();
     body = (await req).postDataJSON();
-    assert(body.backend === 'hardware' && body.mode === 'realtime', `sent ${JSON.stringify(body)}`);
+    assert(body.backend === 'sim' && body.mode === 'fast', `sent ${JSON.stringify(body)}`);
+    await torque.locator('.ex-status[data-run]').waitFor({ timeout: 120000 });
+    assert((await torque.locator('.ex-status').innerText()).includes('in simulation: '), await torque.locator('.ex-status').innerText());
   });
 
   await step('no page errors', async () => {

@@ -133,8 +133,9 @@ try {
     assert(!(await page.locator('#study-delete').isDisabled()), 'no block on a complete study');
     const big = { ...study, id: 'e2e-big', duration: 20, design: { ...study.design, gains: { k: [4, 6, 8, 10, 12], W: [50, 60, 70, 80, 90, 100] } } };
     const res = await fetch(`${server.base}/api/studies`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(big) });
-    assert(res.ok, `POST the big study: ${res.status} ${await res.text()}`);
-    const bigId = (await res.json()).id;
+    const text = await res.text();
+    assert(res.ok, `POST the big study: ${res.status} ${text}`);
+    const bigId = JSON.parse(text).id;
     await page.goto(`${server.base}/#/studies/${bigId}`);
     await page.locator('#study-detail[data-status="running"], #study-detail[data-status="queued"]').waitFor({ timeout: 20000 });
     assert(await page.locator('#study-delete').isDisabled(), 'Delete is disabled while it runs');
