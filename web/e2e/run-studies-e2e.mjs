@@ -6,12 +6,14 @@
 // gains" opens the run set-up with the selected run's gains.
 //
 //   LABD_BIN=/path/to/labd node e2e/run-studies-e2e.mjs
-import { assert, launch, preflight, startServer, tap } from './harness.mjs';
+import { assert, launch, preflight, startServer, finish, tap } from './harness.mjs';
 
 preflight({ mockAllowed: false });
-const { step, counts, onFail } = tap();
+const t = tap();
+const { step, onFail } = t;
 let server = null;
 let browser = null;
+let error = null;
 
 const study = {
   id: 'e2e-tiny',
@@ -38,8 +40,19 @@ try {
   const page = await browser.newPage({ viewport: { width: 1280, height: 1000 } });
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
-  // (the one 400 is the bad study this test sends on purpose)
-  page.on('console', (m) => m.type() === 'error' && !/status of 400/.test(m.text()) && errors.push(m.text()));
+  // One console error is expected: the 400 of the bad study this test sends on purpose (POST
+  // /api/studies, while `badStudy` is open). Any other — another 400 included — is a failure.
+  let badStudy = false;
+  let bad400 = 0;
+  page.on('console', (m) => {
+    if (m.type() !== 'error') return;
+    const url = m.location()?.url ?? '';
+    if (badStudy && bad400 === 0 && /status of 400/.test(m.text()) && new URL(url, server.base).pathname === '/api/studies') {
+      bad400++;
+      return;
+    }
+    errors.push(`${m.text()} (${url})`);
+  });
   onFail(async () => console.log(`  server log:\n${server.log().slice(-2000)}\n  page errors: ${errors.join('\n')}`));
   let id = 0;
 
@@ -47,9 +60,13 @@ try {
     await page.goto(`${server.base}/#/studies`);
     await page.locator('#study-json').waitFor();
     await page.locator('#study-json').fill('{"id": "x", "scenario": "ch2-regulation", "controller": "nope", "design": {}}');
+    badStudy = true;
     await page.locator('#study-start').click();
     await page.locator('#study-error:not([hidden])').waitFor();
+    await page.waitForTimeout(200);
+    badStudy = false;
     assert(/nope/.test(await page.textContent('#study-error')), 'the error names the unknown controller');
+    assert(bad400 === 1, `the bad study's 400 was logged once (${bad400}); other errors: ${errors.join('; ')}`);
     await page.locator('#study-json').fill(JSON.stringify(study));
     await page.locator('#study-start').click();
     await page.waitForFunction(() => /^#\/studies\/\d+$/.test(location.hash));
@@ -112,15 +129,26 @@ try {
     assert((await page.inputValue('#controller')) === 'smc', 'the controller of the study');
   });
 
+  await step('Delete is off while a study runs ("Cancel the study first") and back once it is cancelled', async () => {
+    assert(!(await page.locator('#study-delete').isDisabled()), 'no block on a complete study');
+    const big = { ...study, id: 'e2e-big', duration: 20, design: { ...study.design, gains: { k: [4, 6, 8, 10, 12], W: [50, 60, 70, 80, 90, 100] } } };
+    const res = await fetch(`${server.base}/api/studies`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(big) });
+    const text = await res.text();
+    assert(res.ok, `POST the big study: ${res.status} ${text}`);
+    const bigId = JSON.parse(text).id;
+    await page.goto(`${server.base}/#/studies/${bigId}`);
+    await page.locator('#study-detail[data-status="running"], #study-detail[data-status="queued"]').waitFor({ timeout: 20000 });
+    assert(await page.locator('#study-delete').isDisabled(), 'Delete is disabled while it runs');
+    assert((await page.getAttribute('#study-delete', 'title')) === 'Cancel the study first', 'its title says why');
+    await page.locator('#study-cancel').click();
+    await page.locator('#study-detail[data-status="interrupted"]').waitFor({ timeout: 60000 });
+    assert(!(await page.locator('#study-delete').isDisabled()), 'Delete is back once cancelled');
+  });
+
   await step('no page errors', async () => {
     assert(errors.length === 0, errors.join('\n'));
   });
-} catch {
-  /* reported by the step */
-} finally {
-  await browser?.close();
-  server?.stop();
-  const { passed, failed } = counts();
-  console.log(`# studies e2e: ${passed} passed, ${failed} failed`);
-  process.exit(failed || passed === 0 ? 1 : 0);
+} catch (e) {
+  error = e ?? new Error('thrown: undefined');
 }
+await finish(t, { error, browser, server, name: 'studies e2e' });
