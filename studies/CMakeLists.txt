@@ -3,6 +3,8 @@ find_package(Threads REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt_cxx)
 add_library(robustlab_studies
   src/study.cpp
+  src/study_axes.cpp
+  src/dimension.cpp
   src/sampling.cpp
   src/design.cpp
   src/evaluate.cpp

@@ -1,4 +1,6 @@
-#include "robustlab/studies/study.hpp"
+// The study file's parser: the preset, controller, design (gains, plants,
+// seeds), objectives, constraints and series (robustlab/studies/study.hpp).
+#include "study_read.hpp"
 
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/lab/plants.hpp"
@@ -14,48 +16,11 @@
 
 namespace rl::studies {
 
-using nlohmann::json;
+using namespace detail;
 
 namespace {
 
 constexpr long long kMaxRuns = 10'000'000;
-
-std::string join(const std::vector<std::string>& v) {
-  std::string out;
-  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
-
-// Every key of an object must be one of `allowed`.
-void onlyKeys(const json& j, const std::string& where, const std::vector<std::string>& allowed) {
-  if (!j.is_object()) throw StudyError(where + ": expected an object");
-  for (const auto& [k, v] : j.items())
-    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
-      throw StudyError(where + ": unknown field '" + k + "'; allowed: " + join(allowed), allowed);
-}
-
-double number(const json& v, const std::string& where) {
-  if (!v.is_number()) throw StudyError(where + ": expected a number, got " + std::string(v.type_name()));
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) throw StudyError(where + ": expected a finite number");
-  return x;
-}
-
-long long integer(const json& v, const std::string& where, long long lo, long long hi) {
-  if (!v.is_number_integer() && !(v.is_number() && v.get<double>() == std::floor(v.get<double>())))
-    throw StudyError(where + ": expected a whole number, got " + v.dump());
-  const double x = v.get<double>();
-  if (x < static_cast<double>(lo) || x > static_cast<double>(hi))
-    throw StudyError(where + ": " + v.dump() + " is out of range; allowed: " + std::to_string(lo) + " to " +
-                     std::to_string(hi));
-  return static_cast<long long>(x);
-}
-
-std::string text(const json& j, const char* key, const std::string& where, const std::string& fallback = "") {
-  if (!j.contains(key)) return fallback;
-  if (!j.at(key).is_string()) throw StudyError(where + "." + key + ": expected a string");
-  return j.at(key).get<std::string>();
-}
 
 Sampling parseSampling(const json& j, const std::string& where, std::vector<std::string> allowed) {
   if (!j.is_string()) throw StudyError(where + ": expected one of " + join(allowed), allowed);
@@ -65,93 +30,6 @@ Sampling parseSampling(const json& j, const std::string& where, std::vector<std:
   if (s == "grid") return Sampling::grid;
   if (s == "random") return Sampling::random;
   return Sampling::lhs;
-}
-
-// "name" or "name[j]" (j from 1): the name and the 0-based joint (−1 when absent).
-std::pair<std::string, int> splitJoint(const std::string& key, int dof, const std::string& where) {
-  const auto open = key.find('[');
-  if (open == std::string::npos) return {key, -1};
-  if (key.back() != ']' || open == 0)
-    throw StudyError(where + ": '" + key + "': write NAME or NAME[j] with j from 1 to " + std::to_string(dof));
-  const std::string idx = key.substr(open + 1, key.size() - open - 2);
-  int j = 0;
-  try {
-    std::size_t used = 0;
-    j = std::stoi(idx, &used);
-    if (used != idx.size()) throw std::invalid_argument(idx);
-  } catch (const std::exception&) {
-    throw StudyError(where + ": '" + key + "': the joint must be a number from 1 to " + std::to_string(dof));
-  }
-  if (j < 1 || j > dof) throw StudyError(where + ": '" + key + "': joints run from 1 to " + std::to_string(dof));
-  return {key.substr(0, open), j - 1};
-}
-
-// The reduction named `s` ("max", …), or nullopt.
-std::optional<MetricRef::Reduce> reduceNamed(const std::string& s) {
-  if (s == "max") return MetricRef::Reduce::max;
-  if (s == "min") return MetricRef::Reduce::min;
-  if (s == "mean") return MetricRef::Reduce::mean;
-  if (s == "sum") return MetricRef::Reduce::sum;
-  if (s == "rms") return MetricRef::Reduce::rms;
-  return std::nullopt;
-}
-
-// {metric, joint} (joint space) or {metric, axis} (task space: presets with a
-// task-space reference, axes by name "x" or number from 1).
-// `sc` null: joint space only (the exercises' criteria).
-MetricRef metricRefOf(const json& j, int dof, const lab::Scenario* sc, const std::string& where) {
-  MetricRef r;
-  if (!j.contains("metric")) throw StudyError(where + ": missing field 'metric'", lab::metricNames());
-  r.metric = text(j, "metric", where);
-  const auto& names = lab::metricNames();
-  if (std::find(names.begin(), names.end(), r.metric) == names.end())
-    throw StudyError(where + ".metric: unknown metric '" + r.metric + "'; allowed: " + join(names), names);
-  const std::vector<std::string> reduces = {"max", "min", "mean", "sum", "rms"};
-  if (j.contains("axis")) {
-    if (j.contains("joint")) throw StudyError(where + ": give 'joint' (joint space) or 'axis' (task space), not both");
-    if (!sc) throw StudyError(where + ": 'axis' is not allowed here; use 'joint'");
-    const auto& axes = sc->axisNames;
-    if (sc->referenceSpace != ctrl::ReferenceSpace::task || axes.empty())
-      throw StudyError(where + ".axis: preset '" + sc->id +
-                       "' has a joint-space reference, so its runs have no task-space metrics; use 'joint'");
-    r.axis = true;
-    std::vector<std::string> allowed = axes;
-    allowed.insert(allowed.end(), reduces.begin(), reduces.end());
-    const json& an = j.at("axis");
-    if (an.is_string()) {
-      const std::string s = an.get<std::string>();
-      if (auto red = reduceNamed(s)) {
-        r.reduce = *red;
-        return r;
-      }
-      const auto it = std::find(axes.begin(), axes.end(), s);
-      if (it == axes.end())
-        throw StudyError(where + ".axis: '" + s + "'; allowed: an axis (" + join(axes) + " or 1 to " +
-                             std::to_string(axes.size()) + ") or " + join(reduces),
-                         allowed);
-      r.reduce = MetricRef::Reduce::joint;
-      r.joint = static_cast<int>(it - axes.begin());
-    } else {
-      r.reduce = MetricRef::Reduce::joint;
-      r.joint = static_cast<int>(integer(an, where + ".axis", 1, static_cast<long long>(axes.size()))) - 1;
-    }
-    r.axisName = axes[static_cast<std::size_t>(r.joint)];
-    return r;
-  }
-  if (!j.contains("joint")) return r;
-  const json& jn = j.at("joint");
-  if (jn.is_string()) {
-    const std::string s = jn.get<std::string>();
-    if (auto red = reduceNamed(s)) r.reduce = *red;
-    else
-      throw StudyError(where + ".joint: '" + s + "'; allowed: a joint number from 1 to " + std::to_string(dof) +
-                           " or " + join(reduces),
-                       reduces);
-  } else {
-    r.reduce = MetricRef::Reduce::joint;
-    r.joint = static_cast<int>(integer(jn, where + ".joint", 1, dof)) - 1;
-  }
-  return r;
 }
 
 std::string hex64(std::uint64_t h) {
@@ -170,11 +48,6 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603U
 
 }  // namespace
 
-MetricRef parseMetricRef(const json& j, int dof, const std::string& where) { return metricRefOf(j, dof, nullptr, where); }
-MetricRef parseMetricRef(const json& j, const lab::Scenario& s, const std::string& where) {
-  return metricRefOf(j, s.dof, &s, where);
-}
-
 const char* toString(Sampling s) {
   switch (s) {
     case Sampling::grid: return "grid";
@@ -182,130 +55,6 @@ const char* toString(Sampling s) {
     case Sampling::lhs: return "lhs";
   }
   return "?";
-}
-
-const char* toString(MetricRef::Reduce r) {
-  switch (r) {
-    case MetricRef::Reduce::joint: return "joint";
-    case MetricRef::Reduce::max: return "max";
-    case MetricRef::Reduce::min: return "min";
-    case MetricRef::Reduce::mean: return "mean";
-    case MetricRef::Reduce::sum: return "sum";
-    case MetricRef::Reduce::rms: return "rms";
-  }
-  return "?";
-}
-
-std::string MetricRef::label() const {
-  if (reduce == Reduce::joint) return metric + "." + (axis ? axisName : std::to_string(joint + 1));
-  return metric + (axis ? ".axes." : ".") + toString(reduce);
-}
-
-// ------------------------------------------------------------------ Dimension
-
-std::vector<double> Dimension::levels() const {
-  if (kind == Kind::constant || kind == Kind::values) return values;
-  if (kind != Kind::range || steps <= 0) return {};
-  std::vector<double> out(static_cast<std::size_t>(steps));
-  for (int i = 0; i < steps; ++i) {
-    const double a = steps == 1 ? 0.0 : static_cast<double>(i) / (steps - 1);
-    out[static_cast<std::size_t>(i)] =
-        log ? std::exp(std::log(min) + a * (std::log(max) - std::log(min))) : min + a * (max - min);
-  }
-  out.front() = min;
-  out.back() = steps == 1 ? min : max;
-  return out;
-}
-
-double Dimension::at(double u) const {
-  u = std::clamp(u, 0.0, std::nextafter(1.0, 0.0));
-  if (discrete()) {
-    const auto lv = levels();
-    const auto i = std::min(lv.size() - 1, static_cast<std::size_t>(u * static_cast<double>(lv.size())));
-    return lv[i];
-  }
-  if (kind == Kind::range)
-    return log ? std::exp(std::log(min) + u * (std::log(max) - std::log(min))) : min + u * (max - min);
-  // Truncated normal by its inverse CDF.
-  const double a = std::isfinite(min) ? normalCdf((min - mean) / sd) : 0.0;
-  const double b = std::isfinite(max) ? normalCdf((max - mean) / sd) : 1.0;
-  const double p = std::clamp(a + u * (b - a), 1e-300, 1.0 - 1e-16);
-  return std::clamp(mean + sd * normalQuantile(p), min, max);
-}
-
-double Dimension::lowest() const {
-  if (kind == Kind::constant || kind == Kind::values) return *std::min_element(values.begin(), values.end());
-  return min;
-}
-
-double Dimension::highest() const {
-  if (kind == Kind::constant || kind == Kind::values) return *std::max_element(values.begin(), values.end());
-  return max;
-}
-
-Dimension parseDimension(const json& j, const std::string& where) {
-  Dimension d;
-  const std::string forms =
-      "a number, a list of values, {\"values\": [...]}, {\"min\": a, \"max\": b[, \"steps\": n][, \"log\": true]}, "
-      "{\"uniform\": [a, b]} or {\"normal\": [mean, sd][, \"min\": a][, \"max\": b]}";
-  if (j.is_number()) {
-    d.kind = Dimension::Kind::constant;
-    d.values = {number(j, where)};
-    return d;
-  }
-  auto list = [&](const json& a, const std::string& w) {
-    if (!a.is_array() || a.empty()) throw StudyError(w + ": expected a non-empty list of numbers");
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a.size(); ++i) out.push_back(number(a[i], w + "[" + std::to_string(i) + "]"));
-    return out;
-  };
-  if (j.is_array()) {
-    d.kind = Dimension::Kind::values;
-    d.values = list(j, where);
-    return d;
-  }
-  if (!j.is_object()) throw StudyError(where + ": expected " + forms);
-  onlyKeys(j, where, {"values", "min", "max", "steps", "log", "uniform", "normal"});
-  if (j.contains("values")) {
-    if (j.size() != 1) throw StudyError(where + ": 'values' stands alone; expected " + forms);
-    d.kind = Dimension::Kind::values;
-    d.values = list(j.at("values"), where + ".values");
-    return d;
-  }
-  if (j.contains("normal")) {
-    const auto mv = list(j.at("normal"), where + ".normal");
-    if (mv.size() != 2 || !(mv[1] > 0)) throw StudyError(where + ".normal: expected [mean, sd] with sd > 0");
-    if (j.contains("steps") || j.contains("log") || j.contains("uniform"))
-      throw StudyError(where + ": a normal distribution takes only 'min' and 'max' (truncation)");
-    d.kind = Dimension::Kind::normal;
-    d.mean = mv[0];
-    d.sd = mv[1];
-    d.min = j.contains("min") ? number(j.at("min"), where + ".min") : -std::numeric_limits<double>::infinity();
-    d.max = j.contains("max") ? number(j.at("max"), where + ".max") : std::numeric_limits<double>::infinity();
-    if (!(d.min < d.max)) throw StudyError(where + ": min must be below max");
-    return d;
-  }
-  d.kind = Dimension::Kind::range;
-  if (j.contains("uniform")) {
-    if (j.contains("min") || j.contains("max"))
-      throw StudyError(where + ": give either 'uniform': [a, b] or 'min' and 'max'");
-    const auto ab = list(j.at("uniform"), where + ".uniform");
-    if (ab.size() != 2) throw StudyError(where + ".uniform: expected [min, max]");
-    d.min = ab[0];
-    d.max = ab[1];
-  } else {
-    if (!j.contains("min") || !j.contains("max")) throw StudyError(where + ": a range needs 'min' and 'max'; expected " + forms);
-    d.min = number(j.at("min"), where + ".min");
-    d.max = number(j.at("max"), where + ".max");
-  }
-  if (!(d.min < d.max)) throw StudyError(where + ": min (" + std::to_string(d.min) + ") must be below max (" + std::to_string(d.max) + ")");
-  if (j.contains("steps")) d.steps = static_cast<int>(integer(j.at("steps"), where + ".steps", 2, 100000));
-  if (j.contains("log")) {
-    if (!j.at("log").is_boolean()) throw StudyError(where + ".log: expected true or false");
-    d.log = j.at("log").get<bool>();
-    if (d.log && !(d.min > 0)) throw StudyError(where + ": a log range needs min > 0");
-  }
-  return d;
 }
 
 // ------------------------------------------------------------------ gains and plants
