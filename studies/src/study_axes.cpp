@@ -87,6 +87,20 @@ MetricRef metricRefOf(const json& j, int dof, const lab::Scenario* sc, const std
     r.axisName = axes[static_cast<std::size_t>(r.joint)];
     return r;
   }
+  // A task-space preset's reference is in the task: its joints' errors (and
+  // times) measure nothing it asks for. Efforts stay per joint (torques).
+  if (sc && sc->referenceSpace == ctrl::ReferenceSpace::task && !sc->axisNames.empty()) {
+    const auto* def = lab::findMetricDef(r.metric);
+    if (!def || def->unit != lab::MetricUnit::effort) {
+      std::vector<std::string> allowed = sc->axisNames;
+      allowed.insert(allowed.end(), reduces.begin(), reduces.end());
+      throw StudyError(where + ": metric '" + r.metric + "' on preset '" + sc->id +
+                           "' (a task-space reference) is measured per task axis; give \"axis\": " +
+                           join(sc->axisNames) + " or " + join(reduces) +
+                           (j.contains("joint") ? " instead of \"joint\"" : ""),
+                       allowed);
+    }
+  }
   if (!j.contains("joint")) return r;
   const json& jn = j.at("joint");
   if (jn.is_string()) {

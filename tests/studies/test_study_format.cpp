@@ -92,6 +92,26 @@ TEST(StudyFormat, TaskAxesAreNamedOnlyWhereThePresetHasThem) {
   EXPECT_EQ(errorOf(t), "");
 }
 
+// On a task-space preset a joint's error is not what the reference asks for
+// (it would optimise a constant): errors and times need an axis; efforts
+// (torques, per joint) do not.
+TEST(StudyFormat, TaskSpacePresetsMeasureErrorsPerAxis) {
+  auto t = json::parse(R"({"id": "t", "scenario": "ch3-impedance", "controller": "absmc_impedance",
+                          "design": {"gains": {"W": [5, 10]}}, "objectives": [{"metric": "settling_time"}]})");
+  EXPECT_NE(errorOf(t).find("objectives[0]: metric 'settling_time' on preset 'ch3-impedance' (a task-space reference) is "
+                            "measured per task axis; give \"axis\": x, y, z or max, min, mean, sum, rms"),
+            std::string::npos)
+      << errorOf(t);
+  t["objectives"] = json::parse(R"([{"metric": "rmse", "joint": 2}])");
+  EXPECT_NE(errorOf(t).find("give \"axis\": x, y, z or max, min, mean, sum, rms instead of \"joint\""), std::string::npos)
+      << errorOf(t);
+  t["objectives"] = json::parse(R"([{"metric": "u_rms", "joint": "max"}, {"metric": "tv"}])");
+  t["constraints"] = json::parse(R"({"metrics": [{"metric": "e_peak", "max": 0.01}]})");
+  EXPECT_NE(errorOf(t).find("constraints.metrics[0]: metric 'e_peak'"), std::string::npos) << errorOf(t);
+  t["constraints"] = json::parse(R"({"metrics": [{"metric": "u_max", "joint": 1, "max": 100}]})");
+  EXPECT_EQ(errorOf(t), "");
+}
+
 TEST(StudyFormat, RangesAreCheckedAgainstTheDeclaredParameters) {
   auto j = base();
   j["design"]["gains"]["k"] = {{"min", -5}, {"max", 20}, {"steps", 3}};
