@@ -140,7 +140,7 @@ int exportCommand(Context& ctx, const StudyArgs& a) {
     if (!file) throw BadInput("--out: cannot write '" + a.out + "'");
     out = &file;
   }
-  if (a.format == "csv") studies::writeStudyCsv(store, rec, *out);
+  if (a.format == "csv") studies::writeStudyCsv(store, rec, ctx.library(), *out);
   else if (a.format == "json") studies::writeStudyJson(store, rec, *out);
   else throw BadInput("--format '" + a.format + "'; allowed: csv, json");
   return kExitOk;

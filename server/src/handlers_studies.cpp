@@ -156,7 +156,7 @@ Response getStudyCsv(ApiServices& svc, RouteContext& ctx) {
   const auto rec = studyOr404(svc, ctx.idParam());
   db::StudyStore store(svc.db);
   std::ostringstream os;
-  studies::writeStudyCsv(store, rec, os);
+  studies::writeStudyCsv(store, rec, svc.lib, os);
   Response r;
   r.contentType = "text/csv; charset=utf-8";
   r.body = os.str();

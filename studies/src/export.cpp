@@ -2,6 +2,7 @@
 
 #include "robustlab/lab/metrics.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/studies/study.hpp"
 
 namespace rl::studies {
 
@@ -23,19 +24,22 @@ std::string csvField(const std::string& s) {
 
 std::string num(const json& v) { return v.is_number() ? lab::formatNumber(v.get<double>()) : std::string(); }
 
-std::vector<std::string> objectiveLabels(const json& spec) {
+// The objectives' labels as the study names them (MetricRef::label(): "rmse.z",
+// "e_peak.axes.max", "settling_time.2"), parsed against the study's preset. A
+// preset no longer in the library, or changed so that an objective no longer
+// reads, leaves "objective.N" (the column's values are the stored ones).
+std::vector<std::string> objectiveLabels(const json& spec, const lab::Scenario* scenario) {
   std::vector<std::string> out;
   if (!spec.contains("objectives") || !spec.at("objectives").is_array()) return out;
-  const auto reduction = [](const std::string& s) { return s == "max" || s == "min" || s == "mean" || s == "sum" || s == "rms"; };
-  for (const auto& o : spec.at("objectives")) {
-    std::string where = "max";
-    if (o.contains("joint")) where = o.at("joint").is_string() ? o.at("joint").get<std::string>() : o.at("joint").dump();
-    if (o.contains("axis")) {
-      // The label of MetricRef: "rmse.z", "rmse.axes.max" (an axis number stays a number here).
-      where = o.at("axis").is_string() ? o.at("axis").get<std::string>() : o.at("axis").dump();
-      if (reduction(where)) where = "axes." + where;
+  const json& objectives = spec.at("objectives");
+  for (std::size_t i = 0; i < objectives.size(); ++i) {
+    const std::string where = "objectives[" + std::to_string(i) + "]";
+    try {
+      out.push_back(scenario ? parseMetricRef(objectives[i], *scenario, where).label()
+                             : "objective." + std::to_string(i + 1));
+    } catch (const StudyError&) {
+      out.push_back("objective." + std::to_string(i + 1));
     }
-    out.push_back(o.value("metric", std::string("?")) + "." + where);
   }
   return out;
 }
@@ -70,7 +74,9 @@ json runJson(const db::StudyRunRecord& r) {
           {"run_id", r.runId ? json(*r.runId) : json()}};
 }
 
-void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ostream& out) {
+void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, const lab::ScenarioLibrary& lib,
+                   std::ostream& out) {
+  const lab::Scenario* scenario = lib.find(study.scenario);
   const auto first = store.runs(study.id, 0, 1);
   std::vector<std::string> gains, plants, metrics;
   std::size_t joints = 0, axes = 0;
@@ -82,9 +88,10 @@ void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ost
   }
   // Task-space presets: the axes' names from the study's preset (x, y, z), else numbers.
   std::vector<std::string> axisNames;
-  for (std::size_t a = 0; a < axes; ++a) axisNames.push_back(a < 3 ? std::string(1, "xyz"[a]) : std::to_string(a + 1));
+  for (std::size_t a = 0; a < axes; ++a)
+    axisNames.push_back(scenario && a < scenario->axisNames.size() ? scenario->axisNames[a] : std::to_string(a + 1));
   for (const auto& m : lab::metricNames()) metrics.push_back(m);
-  const auto objectives = objectiveLabels(study.spec);
+  const auto objectives = objectiveLabels(study.spec, scenario);
   out << "index,point,plant,seed";
   for (const auto& g : gains) out << "," << csvField(g);
   for (const auto& p : plants) out << "," << csvField(p);

@@ -198,7 +198,7 @@ TEST(Runner, ExportsHaveOneRowPerRun) {
   db::StudyStore store(db);
   const auto rec = *store.get(r.studyId);
   std::ostringstream csv, js;
-  writeStudyCsv(store, rec, csv);
+  writeStudyCsv(store, rec, library(), csv);
   writeStudyJson(store, rec, js);
   std::istringstream lines(csv.str());
   std::string header, line;
@@ -268,11 +268,33 @@ TEST(Runner, TaskSpacePresetsStorePerAxisMetricsThatObjectivesName) {
     for (const auto& row : store.runs(jr.studyId)) EXPECT_TRUE(row.axisMetrics.empty()) << row.axisMetrics.dump();
   }
   std::ostringstream csv;
-  writeStudyCsv(store, *store.get(r.studyId), csv);
+  writeStudyCsv(store, *store.get(r.studyId), library(), csv);
   const std::string header = csv.str().substr(0, csv.str().find('\n'));
   EXPECT_NE(header.find(",objective,rmse.z,e_peak.axes.max,"), std::string::npos) << header;
   EXPECT_NE(header.find(",rmse.x,rmse.y,rmse.z,"), std::string::npos) << header;
   EXPECT_NE(header.find(",rmse.1,rmse.2,rmse.3,"), std::string::npos) << header;
+}
+
+// The CSV's objective columns carry MetricRef::label(): an axis given by number
+// is named as the preset names it ("rmse.z", not "rmse.3"); a metric without
+// joint or axis is the maximum over the joints ("u_rms.max").
+TEST(Runner, CsvObjectiveColumnsAreTheObjectivesLabels) {
+  test::TempDir dir;
+  auto j = json::parse(R"({"id": "labels", "scenario": "ch3-impedance", "controller": "absmc_impedance", "duration": 0.05,
+    "design": {"gains": {"W": [5]}},
+    "objectives": [{"metric": "rmse", "axis": 3}, {"metric": "u_rms"}, {"metric": "e_peak", "axis": "mean"}]})");
+  const Study study = parseStudy(j, library());
+  db::Database db(dir / "s.db");
+  const auto r = runStudy(study, library(), db, {});
+  db::StudyStore store(db);
+  std::ostringstream csv;
+  writeStudyCsv(store, *store.get(r.studyId), library(), csv);
+  const std::string header = csv.str().substr(0, csv.str().find('\n'));
+  EXPECT_NE(header.find(",objective," + study.objectives[0].ref.label() + "," + study.objectives[1].ref.label() + "," +
+                        study.objectives[2].ref.label() + ","),
+            std::string::npos)
+      << header;
+  EXPECT_NE(header.find(",objective,rmse.z,u_rms.max,e_peak.axes.mean,"), std::string::npos) << header;
 }
 
 }  // namespace

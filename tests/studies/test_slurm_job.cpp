@@ -90,8 +90,8 @@ TEST(SlurmJob, GatheringShardsGivesTheLocalResultsAndIsIdempotent) {
   runStudy(st, library(), local, {});
   db::StudyStore a(target), b(local);
   std::ostringstream ca, cb;
-  writeStudyCsv(a, *a.find("sl", "design"), ca);
-  writeStudyCsv(b, *b.find("sl", "design"), cb);
+  writeStudyCsv(a, *a.find("sl", "design"), library(), ca);
+  writeStudyCsv(b, *b.find("sl", "design"), library(), cb);
   EXPECT_EQ(ca.str(), cb.str());
   EXPECT_EQ(a.find("sl", "design")->status, "complete");
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "robustlab/db/studies.hpp"
+#include "robustlab/lab/scenario.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -12,7 +13,9 @@
 
 namespace rl::studies {
 
-void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ostream& out);
+// `lib`: the presets, for the objectives' labels and the axes' names.
+void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, const lab::ScenarioLibrary& lib,
+                   std::ostream& out);
 void writeStudyJson(db::StudyStore& store, const db::StudyRecord& study, std::ostream& out);
 
 nlohmann::json studyJson(const db::StudyRecord& study);     // the study row (no runs)
