@@ -20,11 +20,7 @@ namespace {
 constexpr double kEps = 1e-12;
 
 std::vector<std::optional<double>> jointValues(const RunOutcome& o, const std::string& metric) {
-  std::vector<std::optional<double>> out;
-  if (!o.metrics.is_object() || !o.metrics.contains(metric)) return out;
-  for (const auto& v : o.metrics.at(metric))
-    out.push_back(v.is_number() ? std::optional<double>(v.get<double>()) : std::nullopt);
-  return out;
+  return studies::jointValues(o.metrics, metric);
 }
 
 // Why a metric is undefined on the joints that lack it ("joint 2: never enters the band").

@@ -1,8 +1,9 @@
 #include "json_read.hpp"
 
+#include "robustlab/lab/numbers.hpp"
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 namespace rl::exercises::detail {
 
@@ -56,10 +57,6 @@ std::string oneOf(const json& v, const std::string& where, const std::vector<std
   return s;
 }
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string num(double v) { return lab::numparse::format(v); }
 
 }  // namespace rl::exercises::detail

@@ -2,6 +2,8 @@
 
 #include "json_read.hpp"
 
+#include "robustlab/lab/numbers.hpp"
+
 #include "robustlab/controllers/registry.hpp"
 #include "robustlab/exercises/grading.hpp"
 #include "robustlab/exercises/solve.hpp"
@@ -250,7 +252,9 @@ Question parseQuestion(const json& j, const Offer& o, double duration, int dof, 
         static const std::regex pct(R"(^\s*([0-9]+(\.[0-9]+)?)\s*%\s*$)");
         if (!std::regex_match(ts, m, pct))
           throw ExerciseError(where + ".tolerance: '" + ts + "' is not allowed; allowed: a number (absolute) or \"N%\" (relative)");
-        q.tolerance = std::stod(m[1]) / 100;
+        const auto pc = lab::numparse::parseDouble(m[1].str());
+        if (!pc) throw ExerciseError(where + ".tolerance: " + lab::numparse::describe(pc.error, "the percentage", m[1].str()));
+        q.tolerance = pc.value / 100;
         q.tolRelative = true;
       } else {
         q.tolerance = number(t, where + ".tolerance");

@@ -1,5 +1,7 @@
 #include "robustlab/studies/evaluate.hpp"
 
+#include "robustlab/lab/numbers.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -14,15 +16,14 @@ std::optional<double> defaultUndefined(const std::string& metric, double duratio
   return std::nullopt;
 }
 
-namespace {
-
-// Per-joint values of one metric from metricsJson().
 std::vector<std::optional<double>> jointValues(const json& metrics, const std::string& metric) {
   std::vector<std::optional<double>> out;
-  if (!metrics.contains(metric)) return out;
+  if (!metrics.is_object() || !metrics.contains(metric) || !metrics.at(metric).is_array()) return out;
   for (const auto& v : metrics.at(metric)) out.push_back(v.is_number() ? std::optional<double>(v.get<double>()) : std::nullopt);
   return out;
 }
+
+namespace {
 
 std::optional<double> reduce(const MetricRef& ref, std::vector<std::optional<double>> v, std::optional<double> undefinedValue) {
   for (auto& x : v)
@@ -49,11 +50,8 @@ std::optional<double> reduce(const MetricRef& ref, std::vector<std::optional<dou
   return acc;
 }
 
-std::string numberText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+// Every digit the value has (a bound of 100000.0001 is not shown as 100000).
+std::string numberText(double v) { return lab::numparse::format(v); }
 
 }  // namespace
 

@@ -127,6 +127,9 @@ TEST(ExerciseFormat, ErrorsNameTheFieldAndWhatIsAllowed) {
   j = base();
   j["tasks"][0]["questions"] = {{{"id", "q"}, {"text", "?"}, {"answer", 1}, {"tolerance", "about 5"}}};
   EXPECT_ERROR(j, ".tasks[0].questions[0].tolerance: 'about 5' is not allowed");
+  // A percentage past the double range is an error of the file, not an escaping std::out_of_range.
+  j["tasks"][0]["questions"][0]["tolerance"] = std::string(400, '9') + "%";
+  EXPECT_ERROR(j, ".tasks[0].questions[0].tolerance: the percentage '" + std::string(400, '9') + "' is out of range");
   j = base();
   j["tasks"].push_back(j["tasks"][0]);
   EXPECT_ERROR(j, ".tasks[1].id: task 't' appears twice");
@@ -139,6 +142,11 @@ TEST(ExerciseFormat, SolutionsMustBeWhatAStudentMaySet) {
   j = base();
   j["tasks"][0]["reference"]["params"] = {{"c1", 80}};
   EXPECT_ERROR(j, ".tasks[0].reference: c1 = 80 is outside the exercise's range; allowed: [1, 50]");
+  // Bounds are shown with every digit they have (%.6g printed 100000.0001 as 100000).
+  j = base();
+  j["parameters"]["ibsmc"]["k"] = {{"min", 0}, {"max", 100000.0001}};
+  j["tasks"][0]["reference"]["params"] = {{"k", 100000.0002}};
+  EXPECT_ERROR(j, ".tasks[0].reference: k = 100000.0002 is outside the exercise's range; allowed: [0, 100000.0001]");
   j = base();
   j["tasks"][0]["reference"]["controller"] = "smc";
   EXPECT_ERROR(j, ".tasks[0].reference: controller 'smc' is not allowed in task 't'; allowed: ibsmc");

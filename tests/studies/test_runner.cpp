@@ -275,6 +275,19 @@ TEST(Runner, TaskSpacePresetsStorePerAxisMetricsThatObjectivesName) {
   EXPECT_NE(header.find(",rmse.1,rmse.2,rmse.3,"), std::string::npos) << header;
 }
 
+// Violations show numbers with every digit they have (%.6g showed a bound
+// of 100000.0001 as 100000).
+TEST(Runner, ViolationsShowBoundsExactly) {
+  auto j = json::parse(R"({"id": "digits", "scenario": "ch2-regulation", "controller": "smc", "duration": 0.05,
+    "design": {"gains": {"k": [5]}},
+    "constraints": {"conditions": "none", "metrics": [{"metric": "tv", "joint": 1, "min": 100000.0001}]}})");
+  const Study study = parseStudy(j, library());
+  const Design design(study, library().get("ch2-regulation"));
+  const auto row = evaluateRun(study, requestFor(design, 0, library().get("ch2-regulation")));
+  ASSERT_EQ(row.violations.size(), 1u) << row.violations.dump();
+  EXPECT_NE(row.violations[0].get<std::string>().find(" < 100000.0001"), std::string::npos) << row.violations.dump();
+}
+
 // The CSV's objective columns carry MetricRef::label(): an axis given by number
 // is named as the preset names it ("rmse.z", not "rmse.3"); a metric without
 // joint or axis is the maximum over the joints ("u_rms.max").

@@ -28,6 +28,9 @@ std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::
 // The same over one metric's per-joint values (nullopt where undefined on a joint).
 std::optional<double> reduceValues(const MetricRef& ref, std::vector<std::optional<double>> values,
                                    std::optional<double> undefinedValue);
+// One metric's per-joint (or per-axis) values from stored metrics
+// ({metric: [values, null where undefined]}, metricsJson()); empty when absent.
+std::vector<std::optional<double>> jointValues(const nlohmann::json& metrics, const std::string& metric);
 // The default stand-in for an undefined metric (see Objective::undefinedValue).
 std::optional<double> defaultUndefined(const std::string& metric, double duration);
 
