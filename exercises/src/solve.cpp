@@ -90,6 +90,14 @@ std::vector<std::string> runProblems(const Exercise& ex, const Task& task, const
   lab::Experiment e = lab::buildExperiment(preset, opt);
   const json expected = e.controller->params();
   const auto editable = ex.editable.find(run.controller);
+  const auto& specs = ctrl::findController(run.controller)->info.params;
+  // Both sides per joint (a per-joint gain stored as one value is that value on
+  // every joint), then compared value by value.
+  const auto perJoint = [&](const ctrl::ParamSpec* spec, const json& v) {
+    std::vector<double> xs;
+    for (const auto& x : v) xs.push_back(x.is_number() ? x.get<double>() : NAN);
+    return spec ? ctrl::expand(*spec, preset.dof, xs) : xs;
+  };
   for (const auto& [name, want] : expected.items()) {
     const json got = run.params.contains(name) ? run.params.at(name) : json();
     const bool free = editable != ex.editable.end() && editable->second.count(name);
@@ -97,20 +105,25 @@ std::vector<std::string> runProblems(const Exercise& ex, const Task& task, const
       out.push_back("its gain " + name + " is missing");
       continue;
     }
-    for (std::size_t i = 0; i < got.size(); ++i) {
-      const double g = got[i].is_number() ? got[i].get<double>() : NAN;
+    const auto* spec = ctrl::findSpec(specs, name);
+    const auto w = perJoint(spec, want);
+    const auto g = perJoint(spec, got);
+    if (g.size() != w.size()) {
+      out.push_back("its gain " + name + " has " + std::to_string(got.size()) + " value" + (got.size() == 1 ? "" : "s") +
+                    "; " + run.controller + " on this preset expects " + std::to_string(w.size()) + " value" +
+                    (w.size() == 1 ? "" : "s"));
+      continue;
+    }
+    for (std::size_t i = 0; i < g.size(); ++i) {
       if (free) {
         const ParamRange& r = editable->second.at(name);
-        if (!(g >= r.min && g <= r.max)) {
-          out.push_back(name + " = " + num(g) + " is outside the exercise's range " + rangeText(r));
+        if (!(g[i] >= r.min && g[i] <= r.max)) {
+          out.push_back(name + " = " + num(g[i]) + " is outside the exercise's range " + rangeText(r));
           break;
         }
-      } else {
-        const double w = want.size() == got.size() ? want[i].get<double>() : want[0].get<double>();
-        if (!(std::abs(g - w) <= 1e-9 * std::max(1.0, std::abs(w)))) {
-          out.push_back(name + " is locked at " + num(w) + " in this exercise; the run used " + num(g));
-          break;
-        }
+      } else if (!(std::abs(g[i] - w[i]) <= 1e-9 * std::max(1.0, std::abs(w[i])))) {
+        out.push_back(name + " is locked at " + num(w[i]) + " in this exercise; the run used " + num(g[i]));
+        break;
       }
     }
   }

@@ -180,6 +180,26 @@ TEST(ExerciseFormat, RunOptionsEnforceLocksAndRanges) {
   auto p = runProblems(ex, t, preset, o);
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0], "W is locked at 50 in this exercise; the run used 60");
+  // A per-joint locked gain is compared joint by joint, whatever the sizes: one
+  // value (every joint) or one per joint, never the first value for all.
+  const json locked = {{"ibsmc", {{"c2", {3, 4}}}}};
+  json jl = base();
+  jl["locked"] = locked;
+  const auto exl = parseExercise(jl, presets(), "x");
+  const auto optl = taskRunOptions(exl, exl.tasks[0], "ibsmc", {});
+  const lab::Scenario scenariol = taskScenario(exl.tasks[0], preset);
+  auto runl = lab::Run(lab::buildExperiment(scenariol, optl));
+  auto ol = outcomeOf(runl);
+  ol.scenario = "ch2-regulation";
+  EXPECT_TRUE(runProblems(exl, exl.tasks[0], preset, ol).empty());
+  ol.params["c2"] = {3};
+  p = runProblems(exl, exl.tasks[0], preset, ol);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0], "c2 is locked at 4 in this exercise; the run used 3");
+  ol.params["c2"] = {3, 4, 5};
+  p = runProblems(exl, exl.tasks[0], preset, ol);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0], "its gain c2 has 3 values; ibsmc on this preset expects 2 values");
   o.params["W"] = {50, 50};
   o.duration = 5;
   o.gainChanges = 2;
