@@ -117,10 +117,12 @@ Checked checkBounds(const Criterion& c, const std::function<std::optional<double
     double bound = b->value;
     std::string bt = (againstMax ? "≤ " : "≥ ") + boundText(*b);
     if (b->relative) {
-      const auto ref = resolve(*b, againstMax);
+      std::string why;
+      const auto ref = resolve(*b, againstMax, why);
       if (!ref) {
         r.passed = false;
-        r.detail += (r.detail.empty() ? "" : "; ") + std::string("the reference solution's value could not be measured");
+        r.detail += (r.detail.empty() ? "" : "; ") + std::string("the reference solution's value could not be measured") +
+                    (why.empty() ? "" : ": " + why);
         r.boundText.push_back(bt);
         continue;
       }
@@ -163,9 +165,15 @@ CriterionResult gradeCriterion(const Criterion& c, const Task& task, const RunOu
     switch (c.kind) {
       case Criterion::Kind::metric: {
         auto measure = [&](bool againstMax) { return measureMetric(c, *o, againstMax); };
-        auto resolve = [&](const Bound& b, bool againstMax) -> std::optional<double> {
+        auto resolve = [&](const Bound& b, bool againstMax, std::string& why) -> std::optional<double> {
           if (!reference) return std::nullopt;
-          const auto ref = reference(b.task.empty() ? task.id : b.task);
+          std::optional<RunOutcome> ref;
+          try {
+            ref = reference(b.task.empty() ? task.id : b.task);
+          } catch (const std::exception& e) {
+            why = e.what();
+            return std::nullopt;
+          }
           if (!ref) return std::nullopt;
           return measureMetric(c, *ref, againstMax);
         };
@@ -230,7 +238,7 @@ CriterionResult gradeCriterion(const Criterion& c, const Task& task, const RunOu
           if (c.joint >= 0) return vals[std::min<std::size_t>(static_cast<std::size_t>(c.joint), vals.size() - 1)];
           return againstMax ? *std::max_element(vals.begin(), vals.end()) : *std::min_element(vals.begin(), vals.end());
         };
-        auto k = checkBounds(c, measure, [](const Bound&, bool) { return std::optional<double>(); }, r.measured);
+        auto k = checkBounds(c, measure, [](const Bound&, bool, std::string&) { return std::optional<double>(); }, r.measured);
         r.bound = joinBounds(k.boundText);
         r.boundValue = k.boundValue;
         passed = k.passed;
@@ -240,7 +248,7 @@ CriterionResult gradeCriterion(const Criterion& c, const Task& task, const RunOu
       case Criterion::Kind::signal: {
         std::string why;
         const auto v = measureSignal(c, *o, why);
-        auto k = checkBounds(c, [&](bool) { return v; }, [](const Bound&, bool) { return std::optional<double>(); }, r.measured);
+        auto k = checkBounds(c, [&](bool) { return v; }, [](const Bound&, bool, std::string&) { return std::optional<double>(); }, r.measured);
         r.bound = joinBounds(k.boundText);
         r.boundValue = k.boundValue;
         passed = k.passed;

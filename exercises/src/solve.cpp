@@ -152,24 +152,30 @@ SolutionRun runSolution(const Exercise& ex, const Task& task, const Solution& so
 
 std::optional<RunOutcome> ReferenceCache::get(const Exercise& ex, const std::string& taskId) {
   const std::string key = ex.id + "/" + ex.hash + "/" + taskId;
+  const auto answer = [&](const Entry& e) {
+    if (!e.error.empty())
+      throw ExerciseError("the reference solution of task '" + taskId + "' could not be run: " + e.error);
+    return e.outcome;
+  };
   {
     std::lock_guard lock(mutex_);
-    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+    if (auto it = cache_.find(key); it != cache_.end()) return answer(it->second);
   }
-  std::optional<RunOutcome> value;
+  Entry value;
   const Task* t = ex.findTask(taskId);
   if (t && t->reference && t->needsRun()) {
     try {
       auto r = runSolution(ex, *t, *t->reference, lib_);
-      value = std::move(r.outcome);
-      value->series.reset();  // only metrics are compared with the reference
-    } catch (const std::exception&) {
-      value.reset();
+      value.outcome = std::move(r.outcome);
+      value.outcome->series.reset();  // only metrics are compared with the reference
+    } catch (const std::exception& e) {
+      value.error = e.what();
+      if (value.error.empty()) value.error = "unknown error";
     }
   }
   std::lock_guard lock(mutex_);
-  cache_[key] = value;
-  return value;
+  const Entry& stored = cache_.emplace(key, std::move(value)).first->second;
+  return answer(stored);
 }
 
 Grade gradeSolution(const Exercise& ex, const Task& task, const Solution& solution, const lab::ScenarioLibrary& lib,

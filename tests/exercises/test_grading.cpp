@@ -220,6 +220,25 @@ TEST(Grading, RelativeBoundsUseTheReferenceRun) {
   EXPECT_NE(g3.criteria[0].feedback.find("reference"), std::string::npos);
 }
 
+// A reference solution that cannot be run: its error is kept and shown in the
+// criterion's detail every time (the cache once swallowed it as "no reference").
+TEST(Grading, AReferenceThatCannotRunSaysWhy) {
+  const json ref = {{"controller", "ibsmc"}, {"params", {{"c1", 5}}}};
+  auto ex = exerciseWith(json::array({{{"metric", "masse"}, {"max", {{"times", 0.8}}}}}), json::array(), ref);
+  ex.tasks[0].reference->params["c2"] = {1.0};  // locked: the reference cannot be run any more
+  ReferenceCache cache(presets());
+  const auto o = completedRun();
+  for (int i = 0; i < 2; ++i) {
+    const auto g = gradeOne(ex, &o, json::object(), cache.provider(ex));
+    EXPECT_FALSE(g.criteria[0].passed);
+    EXPECT_NE(g.criteria[0].feedback.find("the reference solution's value could not be measured: the reference solution "
+                                          "of task 't' could not be run: parameter 'c2' is locked in this exercise"),
+              std::string::npos)
+        << "call " << i << ": " << g.criteria[0].feedback;
+  }
+  EXPECT_THROW((void)cache.get(ex, "t"), ExerciseError);
+}
+
 std::shared_ptr<lab::Recorder> seriesWith(const std::string& name, const std::vector<double>& t, const std::vector<double>& v) {
   auto rec = std::make_shared<lab::Recorder>(std::vector<lab::Channel>{{"t", "s", "time", -1, "time"}, {name, "", "signal", -1, name}}, t.size());
   for (std::size_t i = 0; i < t.size(); ++i) {

@@ -89,7 +89,8 @@ struct Grade {
 };
 
 // The reference solution's outcome of task `taskId` (for relative bounds);
-// nullopt when it cannot be had.
+// nullopt when the task has none. It may throw when the reference could not
+// be run: the criterion fails and its detail says why.
 using ReferenceOutcome = std::function<std::optional<RunOutcome>(const std::string& taskId)>;
 
 // Grades one task. `outcome` may be null for a task without criteria.

@@ -48,6 +48,10 @@ SolutionRun runSolution(const Exercise& ex, const Task& task, const Solution& so
 class ReferenceCache {
  public:
   explicit ReferenceCache(const lab::ScenarioLibrary& lib) : lib_(lib) {}
+  // The reference solution's outcome; nullopt when the task has none (or needs
+  // no run). Throws ExerciseError saying why when the reference could not be
+  // run — the failure is kept like an outcome (it is the same every time for
+  // the same exercise hash) and thrown again on every call.
   std::optional<RunOutcome> get(const Exercise& ex, const std::string& taskId);
   ReferenceOutcome provider(const Exercise& ex) {
     return [this, &ex](const std::string& t) { return get(ex, t); };
@@ -56,7 +60,11 @@ class ReferenceCache {
  private:
   const lab::ScenarioLibrary& lib_;
   std::mutex mutex_;
-  std::map<std::string, std::optional<RunOutcome>> cache_;
+  struct Entry {
+    std::optional<RunOutcome> outcome;
+    std::string error;  // why the reference could not be run ("" when it ran or there is none)
+  };
+  std::map<std::string, Entry> cache_;
 };
 
 // `labctl exercises check`: the reference solution and the wrong answer of
