@@ -9,12 +9,20 @@ add_library(robustlab_hardware
   src/control_table.cpp
   src/serial_baud.cpp
   src/transport.cpp
+  src/port_lock.cpp
   src/bus.cpp
+  src/torque.cpp
   src/emulator.cpp
+  src/arm_config.cpp
+  src/arm_status.cpp
+  src/safety.cpp
   src/arm.cpp
   src/calibration.cpp
   src/commands.cpp
-  src/backend.cpp
+  src/setup_commands.cpp
+  src/driver_process.cpp
+  src/driver_client.cpp
+  src/local_backend.cpp
   src/can.cpp
   src/canopen.cpp
 )

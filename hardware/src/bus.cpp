@@ -31,13 +31,49 @@ bool Bus::replyExpected(std::uint8_t id, proto::Instruction inst) const noexcept
   return config_.statusReturnLevel == 1 && inst == proto::Instruction::read;
 }
 
-std::chrono::microseconds Bus::timeoutFor(std::size_t requestBytes, std::size_t replyBytes) const noexcept {
-  if (scanTimeout_.count() > 0) return scanTimeout_;
-  if (config_.replyTimeout.count() > 0) return config_.replyTimeout;
+double Bus::transactionTime(std::size_t requestBytes, std::size_t replyBytes) const noexcept {
   const double bps = stream_.baud() > 0 ? stream_.baud() : 57'600.0;
   const double wire = 10.0 * static_cast<double>(requestBytes + replyBytes) / bps;
-  const double total = wire + config_.returnDelay;
-  return std::chrono::microseconds(static_cast<long long>(total * 1e6)) + config_.latencyMargin;
+  const double rd = scanMargin_.count() >= 0 ? scanReturnDelay_ : config_.returnDelay;
+  return wire + rd + std::chrono::duration<double>(config_.usbLatency).count();
+}
+
+std::chrono::microseconds Bus::timeoutFor(std::size_t requestBytes, std::size_t replyBytes) const noexcept {
+  if (scanMargin_.count() < 0 && config_.replyTimeout.count() > 0) return config_.replyTimeout;
+  const double t = transactionTime(requestBytes, replyBytes);
+  const auto margin = scanMargin_.count() >= 0 ? scanMargin_ : config_.latencyMargin;
+  return std::chrono::microseconds(static_cast<long long>(t * 1e6)) + margin;
+}
+
+void Bus::waitOutLateReplies(std::uint8_t id) noexcept {
+  const auto until = quarantine_[id];
+  if (until == Clock::time_point{}) return;
+  quarantine_[id] = Clock::time_point{};
+  std::array<std::uint8_t, 256> junk{};
+  for (;;) {
+    const auto left = std::chrono::ceil<std::chrono::microseconds>(until - stream_.now());
+    if (left.count() <= 0) break;
+    const long r = stream_.read(junk, left);
+    if (r < 0) break;
+    if (r > 0) ++stats_.lateReplies;
+  }
+  stream_.discardInput();
+}
+
+// Drops the echo of our own request from the first bytes received; returns
+// how many bytes of rx[0, r) remain (moved to the front).
+long Bus::skipEcho(const proto::Frame& request, std::size_t& echoLeft, std::span<std::uint8_t> rx, long r) noexcept {
+  if (echoLeft == 0 || r <= 0) return r;
+  const std::size_t offset = request.size - echoLeft;
+  std::size_t k = 0;
+  while (k < static_cast<std::size_t>(r) && echoLeft > 0 && rx[k] == request.bytes[offset + k]) {
+    ++k;
+    --echoLeft;
+  }
+  if (echoLeft > 0 && k < static_cast<std::size_t>(r)) echoLeft = 0;  // not our bytes after all: parse the rest
+  stats_.echoBytes += k;
+  for (std::size_t i = k; i < static_cast<std::size_t>(r); ++i) rx[i - k] = rx[i];
+  return r - static_cast<long>(k);
 }
 
 Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectReply,
@@ -46,6 +82,9 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
   BusStatus lastFailure = BusStatus::timeout;
   const int attempts = 1 + (config_.retries < 0 ? 0 : config_.retries);
   std::array<std::uint8_t, 512> rx{};
+  if (expectReply) waitOutLateReplies(id);
+  const auto lateWindow = config_.lateWindow.count() > 0 ? config_.lateWindow
+                                                         : 2 * config_.usbLatency + config_.latencyMargin;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     ++stats_.attempts;
     if (attempt > 0) ++stats_.retries;
@@ -62,13 +101,25 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
     const double bps = stream_.baud() > 0 ? stream_.baud() : 57'600.0;
     // Bytes of earlier writes without a reply may still be on the wire.
     const auto backlog = wireFree_ > sent ? wireFree_ - sent : Clock::duration::zero();
+    const auto ownWire =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(10.0 * static_cast<double>(request.size) / bps));
+    std::size_t echoLeft = config_.echo ? request.size : 0;
     if (!expectReply) {
-      wireFree_ = sent + backlog +
-                  std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(10.0 * static_cast<double>(request.size) / bps));
+      wireFree_ = sent + backlog + ownWire;
+      // An echoing adapter: take our bytes back now, or they would land in the next reply.
+      while (echoLeft > 0) {
+        const auto left = std::chrono::duration_cast<std::chrono::microseconds>(
+            wireFree_ + std::chrono::duration_cast<Clock::duration>(config_.usbLatency + config_.latencyMargin) - stream_.now());
+        if (left.count() <= 0) break;
+        const long r = stream_.read({rx.data(), echoLeft}, left);
+        if (r <= 0) break;
+        skipEcho(request, echoLeft, rx, r);
+      }
       return {BusStatus::ok, 0};
     }
 
-    const auto deadline = sent + backlog + timeoutFor(request.size, replyParams + 6);
+    const auto deadline = sent + backlog + timeoutFor(request.size, replyParams + 6) +
+                          (config_.echo ? ownWire : Clock::duration::zero());
     bool corrupted = false;
     bool done = false;
     Reply result{BusStatus::timeout, 0};
@@ -77,12 +128,13 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
       const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - now);
       const bool expired = left.count() <= 0;
       if (!expired) {
-        const long r = stream_.read(rx, left);
+        long r = stream_.read(rx, left);
         if (r < 0) {
           ++stats_.ioErrors;
           result.status = BusStatus::io_error;
           break;
         }
+        r = skipEcho(request, echoLeft, rx, r);
         std::size_t off = 0;
         while (off < static_cast<std::size_t>(r)) {
           off += parser_.push({rx.data() + off, static_cast<std::size_t>(r) - off});
@@ -149,10 +201,48 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
     } else {
       ++stats_.timeouts;
       lastFailure = BusStatus::timeout;
+      // Its answer may still come: do not let it pass for the next one.
+      if (scanMargin_.count() < 0) {
+        quarantine_[id] = stream_.now() + std::chrono::duration_cast<Clock::duration>(lateWindow);
+        waitOutLateReplies(id);
+      }
     }
+    if (lastFailure == BusStatus::io_error) break;  // the device is gone: retrying cannot help
   }
   ++stats_.failures;
   return {lastFailure, 0};
+}
+
+bool Bus::detectEcho(std::uint8_t probeId) noexcept {
+  proto::Frame f;
+  if (!proto::encodePing(probeId, f)) return config_.echo;
+  stream_.discardInput();
+  if (stream_.write(f.view()) != static_cast<long>(f.size)) return config_.echo;
+  std::array<std::uint8_t, 64> rx{};
+  std::size_t got = 0;
+  const auto deadline = stream_.now() + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(transactionTime(f.size, 6)) +
+                                            config_.latencyMargin);
+  while (got < f.size) {
+    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - stream_.now());
+    if (left.count() <= 0) break;
+    const long r = stream_.read({rx.data() + got, rx.size() - got}, left);
+    if (r <= 0) break;
+    got += static_cast<std::size_t>(r);
+  }
+  bool echo = got >= f.size;
+  for (std::size_t i = 0; echo && i < f.size; ++i) echo = rx[i] == f.bytes[i];
+  config_.echo = echo;
+  // A servo with the probe ID may answer after the echo: let it, then drop it.
+  const auto settle = stream_.now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(transactionTime(f.size, 6)));
+  for (;;) {
+    const auto left = std::chrono::ceil<std::chrono::microseconds>(settle - stream_.now());
+    if (left.count() <= 0) break;
+    if (stream_.read(rx, left) < 0) break;
+  }
+  stream_.discardInput();
+  return echo;
 }
 
 Reply Bus::ping(std::uint8_t id) noexcept {
@@ -223,12 +313,14 @@ Reply Bus::syncWrite(std::uint8_t address, std::uint8_t lengthPerServo,
 }
 
 std::vector<ScanEntry> Bus::scan(const std::vector<double>& bauds, std::uint8_t first,
-                                 std::uint8_t last, std::chrono::microseconds timeout) {
+                                 std::uint8_t last, std::chrono::microseconds margin) {
   std::vector<ScanEntry> found;
   const double original = stream_.baud();
   const int savedRetries = config_.retries;
   config_.retries = 1;  // one retry: a single lost reply must not hide a servo
-  scanTimeout_ = timeout;
+  // Timeouts scaled to each rate, for any return delay (factory: 500 µs).
+  scanMargin_ = margin.count() < 0 ? std::chrono::microseconds(0) : margin;
+  scanReturnDelay_ = 254 * units::kSecondsPerReturnDelayUnit;
   for (double b : bauds) {
     if (!stream_.setBaud(b)) continue;
     for (int id = first; id <= last && id <= proto::kMaxId; ++id) {
@@ -250,7 +342,7 @@ std::vector<ScanEntry> Bus::scan(const std::vector<double>& bauds, std::uint8_t 
       found.push_back(e);
     }
   }
-  scanTimeout_ = std::chrono::microseconds(0);
+  scanMargin_ = std::chrono::microseconds(-1);
   config_.retries = savedRetries;
   stream_.setBaud(original);
   return found;

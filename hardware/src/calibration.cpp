@@ -60,6 +60,7 @@ std::vector<JointCalibration> calibrate(Bus& bus, const ArmConfig& config, const
     return static_cast<int>(p);
   };
   bus.write8(proto::kBroadcastId, addr::torque_enable, 0);
+  const BusStats before = bus.stats();
   // Hold every joint where it is.
   for (int i = 0; i < n; ++i) {
     const auto& j = config.joints[static_cast<std::size_t>(i)];
@@ -102,12 +103,15 @@ std::vector<JointCalibration> calibrate(Bus& bus, const ArmConfig& config, const
         fail("cannot write the goal of servo ID " + std::to_string(j.id));
       ts.push_back(0.0);
       ys.push_back(0.0);
+      // The servo samples its position when the request has arrived: the
+      // request's wire time after sending (not midway through the exchange,
+      // which a USB latency timer stretches).
+      const double requestWire = 10.0 * 8 / (bus.stream().baud() > 0 ? bus.stream().baud() : 1e6);
       while (clock.now() - t0 < options.duration) {
         std::uint16_t p = 0;
-        const double before = clock.now();
+        const double sent = clock.now();
         if (!bus.read16(j.id, addr::present_position, p).ok()) continue;
-        // The servo sampled its position about midway through the exchange.
-        ts.push_back(0.5 * (before + clock.now()) - t0);
+        ts.push_back(sent + requestWire - t0);
         ys.push_back((p - start) * units::kRadPerTick);
       }
       double kp = 0, inertia = 0, res = 0;
@@ -128,6 +132,19 @@ std::vector<JointCalibration> calibrate(Bus& bus, const ArmConfig& config, const
   }
   bus.write8(proto::kBroadcastId, addr::torque_enable, 0);
   for (const auto& j : config.joints) bus.write8(j.id, addr::torque_enable, 0);
+  // Replies that came after their timeout may have been taken for the answer
+  // to a later request: the samples' times would be wrong, and so the fit.
+  const BusStats& after = bus.stats();
+  const auto late = after.lateReplies - before.lateReplies;
+  const auto timeouts = after.timeouts - before.timeouts;
+  const auto transactions = after.transactions - before.transactions;
+  if (late > 0 || timeouts * 50 > transactions)
+    throw HardwareError("calibration rejected: " + std::to_string(late) + " repl" + (late == 1 ? "y" : "ies") +
+                        " arrived after their timeout and " + std::to_string(timeouts) + " of " +
+                        std::to_string(transactions) +
+                        " exchanges timed out, so readings may belong to earlier requests. The USB adapter's latency "
+                        "is above the allowance: lower its latency timer to 1 ms (labctl hw scan prints the udev "
+                        "rule) or give the allowance, e.g. --usb-latency-ms 16, then calibrate again");
   return out;
 }
 

@@ -1,96 +1,28 @@
 #include "robustlab/hardware/commands.hpp"
 
-#include "robustlab/hardware/arm.hpp"
-#include "robustlab/hardware/calibration.hpp"
+#include "cli_args.hpp"
+#include "robustlab/hardware/driver.hpp"
 #include "robustlab/hardware/emulator.hpp"
 
-#include <algorithm>
-#include <csignal>
-#include <functional>
 #include <pthread.h>
+#include <sys/stat.h>
 
+#include <csignal>
 #include <cstdio>
 #include <iostream>
-#include <map>
-#include <sstream>
 
 namespace rl::hw {
 
-namespace {
+namespace cli {
 
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-// --name value / --flag parsing against a list of allowed options.
-struct Args {
-  std::map<std::string, std::string> values;
-  Args(int argc, char** argv, const std::vector<std::string>& withValue, const std::vector<std::string>& flags) {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--help" || a == "-h") {
-        values["--help"] = "1";
-        continue;
-      }
-      if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
-        values[a] = "1";
-        continue;
-      }
-      if (std::find(withValue.begin(), withValue.end(), a) != withValue.end()) {
-        if (i + 1 >= argc) throw BadInput(a + " needs a value");
-        values[a] = argv[++i];
-        continue;
-      }
-      std::string allowed;
-      for (const auto& w : withValue) allowed += " " + w;
-      for (const auto& f : flags) allowed += " " + f;
-      throw BadInput("unknown option '" + a + "' (allowed:" + allowed + ")");
-    }
-  }
-  bool has(const std::string& k) const { return values.count(k) != 0; }
-  std::string get(const std::string& k, const std::string& d = "") const {
-    auto it = values.find(k);
-    return it == values.end() ? d : it->second;
-  }
-  double number(const std::string& k, double d, double lo, double hi) const {
-    if (!has(k)) return d;
-    const std::string s = get(k);
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0' || !(v >= lo && v <= hi))
-      throw BadInput(k + " " + s + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return v;
-  }
-};
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) out.push_back(item);
-  return out;
-}
-
-double parseBaud(const std::string& s) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0' || !units::baudValueFor(v))
-    throw BadInput("baud '" + s + "' is not a Dynamixel rate (2,000,000 / (v + 1) within 3 %, e.g. 1000000, "
-                   "500000, 115200, 57600)");
-  return units::baudFromValue(*units::baudValueFor(v));
-}
-
-std::vector<std::uint8_t> parseIds(const std::string& s) {
-  std::vector<std::uint8_t> ids;
-  for (const auto& p : split(s, ',')) {
-    char* end = nullptr;
-    const long v = std::strtol(p.c_str(), &end, 10);
-    if (end == p.c_str() || *end != '\0' || v < 0 || v > proto::kMaxId)
-      throw BadInput("--ids: '" + p + "' is not a servo ID (0..253)");
-    ids.push_back(static_cast<std::uint8_t>(v));
-  }
-  if (ids.empty()) throw BadInput("--ids: give at least one ID, e.g. 1,2,3");
-  return ids;
+void requirePort(const std::string& port) {
+  struct stat st {};
+  if (port.empty()) throw BadInput("--port PATH is required (a serial port such as /dev/ttyUSB0, or an emulator's link)");
+  if (::stat(port.c_str(), &st) != 0)
+    throw BadInput("--port '" + port + "': no such device (give the adapter's device, e.g. /dev/ttyUSB0, or the link "
+                   "of `labctl hw emulate --link PATH`)");
+  if (!S_ISCHR(st.st_mode))
+    throw BadInput("--port '" + port + "' is not a serial device (a character device such as /dev/ttyUSB0)");
 }
 
 int guarded(const char* name, const std::function<int()>& fn) {
@@ -108,81 +40,40 @@ int guarded(const char* name, const std::function<int()>& fn) {
   }
 }
 
-const char* modelName(std::uint16_t n) {
-  if (n == 28) return "RX-28";
-  if (n == 64) return "RX-64";
-  return "unknown";
-}
+}  // namespace cli
 
-}  // namespace
-
-int runScanCommand(int argc, char** argv) {
-  return guarded("scan", [&] {
-    Args a(argc, argv, {"--port", "--baud", "--ids", "--timeout-ms"}, {"--json"});
-    if (a.has("--help")) {
-      std::cout << "labctl hw scan --port PATH [--baud B[,B...]|all] [--ids FIRST-LAST] [--timeout-ms N] [--json]\n"
-                   "Pings every ID at each baud rate and reads the model of each servo found.\n";
-      return 0;
-    }
-    if (!a.has("--port")) throw BadInput("--port PATH is required (a serial port, or an emulator's link)");
-    std::vector<double> bauds;
-    const std::string b = a.get("--baud", "all");
-    if (b == "all") bauds = standardScanBauds();
-    else
-      for (const auto& s : split(b, ',')) bauds.push_back(parseBaud(s));
-    int first = 0, last = proto::kMaxId;
-    if (a.has("--ids")) {
-      const auto r = split(a.get("--ids"), '-');
-      if (r.size() != 2) throw BadInput("--ids: expected FIRST-LAST, e.g. 0-20");
-      first = std::stoi(r[0]);
-      last = std::stoi(r[1]);
-      if (first < 0 || last > proto::kMaxId || first > last)
-        throw BadInput("--ids: FIRST-LAST must satisfy 0 <= FIRST <= LAST <= 253");
-    }
-    const double timeoutMs = a.number("--timeout-ms", 3, 0.1, 1000);
-    SerialPort port(a.get("--port"), bauds.front());
-    Bus bus(port);
-    const auto found = bus.scan(bauds, static_cast<std::uint8_t>(first), static_cast<std::uint8_t>(last),
-                                std::chrono::microseconds(static_cast<long long>(timeoutMs * 1000)));
-    if (a.has("--json")) {
-      nlohmann::json j = nlohmann::json::array();
-      for (const auto& f : found)
-        j.push_back({{"baud", f.baud}, {"baud_value", f.baudValue}, {"id", f.id}, {"model_number", f.modelNumber},
-                     {"model", modelName(f.modelNumber)}, {"firmware", f.firmware},
-                     {"errors", proto::describeErrors(f.error)}});
-      std::cout << j.dump(2) << "\n";
-    } else {
-      std::printf("%-10s %-4s %-8s %-9s %s\n", "baud", "id", "model", "firmware", "errors");
-      for (const auto& f : found)
-        std::printf("%-10.0f %-4d %-8s %-9d %s\n", f.baud, f.id, modelName(f.modelNumber), f.firmware,
-                    proto::describeErrors(f.error).c_str());
-      std::printf("%zu servo(s) found on %s (low latency: %s)\n", found.size(), a.get("--port").c_str(),
-                  port.lowLatency().c_str());
-    }
-    return 0;
-  });
-}
+using namespace cli;
 
 int runEmulatorCommand(int argc, char** argv) {
   return guarded("emulate", [&] {
     Args a(argc, argv,
            {"--link", "--baud", "--ids", "--model", "--return-delay", "--drop", "--bad-checksum", "--corrupt",
-            "--garbage", "--seed", "--arm", "--payload", "--load-inertia"},
-           {"--torque-on"});
+            "--garbage", "--seed", "--arm", "--payload", "--load-inertia", "--usb-latency-ms", "--silent",
+            "--stuck-torque"},
+           {"--torque-on", "--factory", "--echo"});
     if (a.has("--help")) {
       std::cout << "labctl hw emulate --link PATH [--baud B] [--ids 1,2,3] [--model rx28|rx64] [--return-delay US]\n"
-                   "                  [--arm none|cool3] [--payload KG] [--load-inertia KGM2]\n"
+                   "                  [--factory] [--arm none|cool3] [--payload KG] [--load-inertia KGM2]\n"
+                   "                  [--echo] [--usb-latency-ms MS] [--silent IDS] [--stuck-torque IDS]\n"
                    "                  [--drop P] [--bad-checksum P] [--corrupt P] [--garbage P] [--seed N] [--torque-on]\n"
-                   "Serves emulated RX servos on a pseudo-terminal; PATH becomes a symlink to it.\n";
+                   "Serves emulated RX servos on a pseudo-terminal; PATH becomes a symlink to it.\n"
+                   "  --factory         factory-fresh servos: 57,143 bps and a 500 us return delay\n"
+                   "  --echo            the adapter echoes every byte the host sends\n"
+                   "  --usb-latency-ms  replies reach the host only after the adapter's latency timer (FTDI: 16)\n"
+                   "  --silent          servos that never answer;  --stuck-torque: servos that ignore torque off\n";
       return 0;
     }
     if (!a.has("--link")) throw BadInput("--link PATH is required (where the pty symlink goes)");
     EmulatorConfig c;
     c.ids = parseIds(a.get("--ids", "1,2,3"));
+    if (c.ids.empty()) throw BadInput("--ids: give at least one ID, e.g. 1,2,3");
     const auto m = modelFromName(a.get("--model", "rx28"));
     if (!m) throw BadInput("--model '" + a.get("--model") + "' is not known (allowed: rx28, rx64)");
     c.model = *m;
-    c.baudValue = *units::baudValueFor(parseBaud(a.get("--baud", "1000000")));
+    c.factory = a.has("--factory");
+    if (c.factory && (a.has("--baud") || a.has("--return-delay")))
+      throw BadInput("--factory sets 57,143 bps and 500 us: do not combine it with --baud or --return-delay");
+    c.baudValue = *units::baudValueFor(parseBaud(a.get("--baud", "1000000"), "--baud"));
     const double rd = a.number("--return-delay", 0, 0, 508);
     c.returnDelayValue = static_cast<std::uint8_t>(rd / 2);
     c.faults.dropReply = a.number("--drop", 0, 0, 1);
@@ -190,6 +81,10 @@ int runEmulatorCommand(int argc, char** argv) {
     c.faults.corruptByte = a.number("--corrupt", 0, 0, 1);
     c.faults.garbageBefore = a.number("--garbage", 0, 0, 1);
     c.faults.seed = static_cast<std::uint64_t>(a.number("--seed", 1, 0, 1e18));
+    c.faults.silentIds = parseIds(a.get("--silent"), "--silent");
+    c.faults.stuckTorqueIds = parseIds(a.get("--stuck-torque"), "--stuck-torque");
+    c.adapter.echo = a.has("--echo");
+    c.adapter.usbLatency = a.number("--usb-latency-ms", 0, 0, 255) * 1e-3;
     c.torqueEnabled = a.has("--torque-on");
     // Joint dynamics behind the servos: independent joints with a load
     // inertia (default), or a rigid-body arm model such as the COOL 3-DoF arm.
@@ -217,11 +112,13 @@ int runEmulatorCommand(int argc, char** argv) {
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
     PtyEmulator emu(c, a.get("--link"));
     emu.start();
-    std::printf("emulating %zu %s servo(s) (IDs %s, joints: %s) at %.0f bps, return delay %.0f us on %s -> %s\n",
+    const double baud = units::baudFromValue(c.factory ? 34 : c.baudValue);
+    const double delay = c.factory ? 500.0 : c.returnDelayValue * 2.0;
+    std::printf("emulating %zu %s servo(s) (IDs %s, joints: %s) at %.0f bps, return delay %.0f us%s%s on %s -> %s\n",
                 c.ids.size(), c.model == ServoModel::rx28 ? "RX-28" : "RX-64", a.get("--ids", "1,2,3").c_str(),
-                arm == "none" ? "independent" : arm.c_str(),
-                units::baudFromValue(c.baudValue), c.returnDelayValue * 2.0, a.get("--link").c_str(),
-                emu.slavePath().c_str());
+                arm == "none" ? "independent" : arm.c_str(), baud, delay, c.adapter.echo ? ", echoing adapter" : "",
+                c.adapter.usbLatency > 0 ? (", USB latency " + Args::fmt(c.adapter.usbLatency * 1e3) + " ms").c_str() : "",
+                a.get("--link").c_str(), emu.slavePath().c_str());
     std::fflush(stdout);
     int sig = 0;
     sigwait(&set, &sig);
@@ -232,57 +129,20 @@ int runEmulatorCommand(int argc, char** argv) {
   });
 }
 
-int runCalibrateCommand(int argc, char** argv) {
-  return guarded("calibrate", [&] {
-    Args a(argc, argv, {"--port", "--config", "--out", "--step", "--duration", "--repeats"}, {"--json"});
-    if (a.has("--help")) {
-      std::cout << "labctl hw calibrate --port PATH [--config FILE] [--out FILE] [--step RAD] [--duration S]\n"
-                   "                    [--repeats N] [--json]\n"
-                   "Step tests on every joint, least-squares fit of each servo's k_p, stored in the arm config\n"
-                   "(--out, default: the --config file, default: the shipped cool_arm.json).\n";
-      return 0;
-    }
-    if (!a.has("--port")) throw BadInput("--port PATH is required");
-    const std::string configPath = a.get("--config", defaultArmConfigPath());
-    ArmConfig cfg = ArmConfig::load(configPath);
-    CalibrationOptions o;
-    o.step = a.number("--step", o.step, 0.01, 0.3);
-    o.duration = a.number("--duration", o.duration, 0.1, 5);
-    o.repeats = static_cast<int>(a.number("--repeats", o.repeats, 1, 10));
-    SerialPort port(a.get("--port"), cfg.baud);
-    installSignalTorqueOff();
-    const int slot = registerSignalTorqueOff(port.fd());
-    Bus bus(port);
-    const auto result = calibrate(bus, cfg, o);
-    unregisterSignalTorqueOff(slot);
-    applyCalibration(cfg, result);
-    const std::string out = a.get("--out", configPath);
-    cfg.save(out);
-    if (a.has("--json")) {
-      std::cout << nlohmann::json{{"config", out}, {"joints", calibrationJson(result)}}.dump(2) << "\n";
-    } else {
-      std::printf("%-6s %-4s %-12s %-14s %s\n", "joint", "id", "kp N·m/rad", "J kg·m²", "steps");
-      for (const auto& r : result) {
-        std::string steps;
-        for (double k : r.kpPerStep) steps += (steps.empty() ? "" : ", ") + std::to_string(k).substr(0, 6);
-        std::printf("%-6s %-4d %-12.3f %-14.5f %s\n", r.joint.c_str(), r.id, r.kp, r.inertia, steps.c_str());
-      }
-      std::printf("stored in %s\n", out.c_str());
-    }
-    return 0;
-  });
-}
+int runDriverCommand(int, char**) { return runDriverProcess(3, 4); }
 
 int runHwCommand(int argc, char** argv) {
   const std::string sub = argc >= 2 ? argv[1] : "";
   if (sub == "scan") return runScanCommand(argc - 1, argv + 1);
   if (sub == "emulate") return runEmulatorCommand(argc - 1, argv + 1);
   if (sub == "calibrate") return runCalibrateCommand(argc - 1, argv + 1);
+  if (sub == "setup") return runSetupCommand(argc - 1, argv + 1);
+  if (sub == "driver") return runDriverCommand(argc - 1, argv + 1);
   if (sub == "--help" || sub == "-h" || sub.empty()) {
-    std::cout << "labctl hw scan|emulate|calibrate [options]   (--help on each for its options)\n";
+    std::cout << "labctl hw scan|setup|calibrate|emulate [options]   (--help on each for its options)\n";
     return sub.empty() ? 2 : 0;
   }
-  std::cerr << "labctl hw: unknown subcommand '" << sub << "' (allowed: scan, emulate, calibrate)\n";
+  std::cerr << "labctl hw: unknown subcommand '" << sub << "' (allowed: scan, setup, calibrate, emulate)\n";
   return 2;
 }
 

@@ -56,8 +56,10 @@ ServoBusEmulator::ServoBusEmulator(EmulatorConfig config)
   for (std::size_t i = 0; i < n; ++i) {
     servos_[i].model = config_.models.empty() ? config_.model : config_.models[i];
     factoryDefaults(servos_[i], config_.ids[i]);
-    servos_[i].table[addr::baud_rate] = config_.baudValue;
-    servos_[i].table[addr::return_delay] = config_.returnDelayValue;
+    servos_[i].table[addr::baud_rate] = config_.factory ? 34 : config_.baudValue;
+    servos_[i].table[addr::return_delay] = config_.factory ? 250 : config_.returnDelayValue;
+    for (auto id : config_.faults.silentIds) servos_[i].silent = servos_[i].silent || id == config_.ids[i];
+    for (auto id : config_.faults.stuckTorqueIds) servos_[i].stuckTorque = servos_[i].stuckTorque || id == config_.ids[i];
     servos_[i].table[addr::torque_enable] = config_.torqueEnabled ? 1 : 0;
     // The goal starts at the present position (as at power-up).
     const int tick = joints_.presentTick(static_cast<int>(i));
@@ -146,7 +148,30 @@ double ServoBusEmulator::baud(std::uint8_t id) const {
   return units::baudFromValue(servos_[static_cast<std::size_t>(i)].table[addr::baud_rate]);
 }
 
+std::uint64_t ServoBusEmulator::eepromWrites(std::uint8_t id) const {
+  const int i = indexOf(id);
+  return i < 0 ? 0 : servos_[static_cast<std::size_t>(i)].eepromWrites;
+}
+
+std::uint64_t ServoBusEmulator::torqueWrites(std::uint8_t id) const {
+  const int i = indexOf(id);
+  return i < 0 ? 0 : servos_[static_cast<std::size_t>(i)].torqueWrites;
+}
+
+void ServoBusEmulator::setSilent(std::uint8_t id, bool silent) {
+  const int i = indexOf(id);
+  if (i < 0) throw std::invalid_argument("emulator: no servo with ID " + std::to_string(id));
+  servos_[static_cast<std::size_t>(i)].silent = silent;
+}
+
+void ServoBusEmulator::setStuckTorque(std::uint8_t id, bool stuck) {
+  const int i = indexOf(id);
+  if (i < 0) throw std::invalid_argument("emulator: no servo with ID " + std::to_string(id));
+  servos_[static_cast<std::size_t>(i)].stuckTorque = stuck;
+}
+
 bool ServoBusEmulator::understands(int i, double lineBaud) const {
+  if (servos_[static_cast<std::size_t>(i)].silent) return false;
   if (lineBaud <= 0) return true;
   const double b = units::baudFromValue(servos_[static_cast<std::size_t>(i)].table[addr::baud_rate]);
   return std::fabs(b - lineBaud) / lineBaud <= 0.03;
@@ -229,17 +254,23 @@ std::uint8_t ServoBusEmulator::applyWrite(int i, std::uint8_t address,
   auto& s = servos_[static_cast<std::size_t>(i)];
   if (data.empty() || address + data.size() > kControlTableSize) return proto::err::range;
   auto table = s.table;
-  bool goalTouched = false;
+  bool goalTouched = false, eepromTouched = false;
   for (std::size_t k = 0; k < data.size(); ++k) {
     const auto a = static_cast<std::uint8_t>(address + k);
     const ControlEntry* e = entryCovering(a);
     if (!e) continue;  // reserved address: ignored
     if (e->access == Access::read_only) return proto::err::range;
     if (e->area == Area::eeprom && s.table[addr::lock]) return proto::err::range;
+    if (e->area == Area::eeprom) eepromTouched = true;
+    if (e->address == addr::torque_enable) {
+      ++s.torqueWrites;
+      if (s.stuckTorque && data[k] == 0) continue;  // acknowledged, not done
+    }
     table[a] = data[k];
     if (e->address == addr::goal_position) goalTouched = true;
     if (e->address == addr::torque_limit || e->address == addr::torque_enable) s.latched = 0;
   }
+  if (eepromTouched) ++s.eepromWrites;
   // Range check of every entry touched.
   for (std::size_t k = 0; k < data.size(); ++k) {
     const ControlEntry* e = entryCovering(static_cast<std::uint8_t>(address + k));
@@ -373,7 +404,8 @@ bool ServoBusEmulator::handle(const proto::Packet& p, double t, std::vector<std:
       break;
     }
     case static_cast<std::uint8_t>(Instruction::action): {
-      std::uint8_t e = 0;
+      // ACTION with nothing registered is an instruction error (e-manual).
+      std::uint8_t e = proto::err::instruction;
       if (s.registered) {
         auto r = *s.registered;
         s.registered.reset();
@@ -454,7 +486,7 @@ void LoopbackTransport::injectNoise(std::span<const std::uint8_t> bytes) {
 // ---------------------------------------------------------------------------
 
 PtyEmulator::PtyEmulator(EmulatorConfig config, const std::string& linkPath)
-    : linkPath_(linkPath), core_(std::move(config)) {
+    : linkPath_(linkPath), adapter_(config.adapter), core_(std::move(config)) {
   if (!linkPath_.empty()) {
     struct stat st {};
     if (lstat(linkPath_.c_str(), &st) == 0) {
@@ -544,6 +576,8 @@ void PtyEmulator::loop() {
     const double byteTime = 10.0 / lineBaud;
     wireEnd = std::max(now(), wireEnd) + static_cast<double>(n) * byteTime;
     pending.clear();
+    // An echoing adapter hands the host its own bytes back first.
+    if (adapter_.echo) pending.push_back({wireEnd - static_cast<double>(n) * byteTime, std::vector<std::uint8_t>(buf, buf + n)});
     {
       std::lock_guard<std::mutex> lock(mutex_);
       std::size_t off = 0;
@@ -569,6 +603,22 @@ void PtyEmulator::loop() {
           }
         }
       }
+    }
+    // Behind a USB adapter with a latency timer, what the adapter received
+    // reaches the host in one transfer once the timer expires after the last byte.
+    if (adapter_.usbLatency > 0 && !pending.empty()) {
+      std::vector<std::uint8_t> all;
+      for (const auto& pr : pending) all.insert(all.end(), pr.bytes.begin(), pr.bytes.end());
+      const auto& last = pending.back();
+      const double due = last.start + static_cast<double>(last.bytes.size()) * byteTime + adapter_.usbLatency;
+      waitUntil(t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(due)));
+      std::size_t off = 0;
+      while (off < all.size() && running_.load()) {
+        const ssize_t w = ::write(fd, all.data() + off, all.size() - off);
+        if (w > 0) off += static_cast<std::size_t>(w);
+        else if (w < 0 && errno != EAGAIN && errno != EINTR) break;
+      }
+      continue;
     }
     // Byte-timed replies: byte k is written once its last bit would be on the wire.
     for (const auto& pr : pending) {

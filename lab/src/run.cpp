@@ -19,8 +19,28 @@ const char* toString(RunStatus s) {
     case RunStatus::diverged: return "diverged";
     case RunStatus::failed: return "failed";
     case RunStatus::aborted: return "aborted";
+    case RunStatus::degraded: return "degraded";
+    case RunStatus::estopped: return "estopped";
   }
   return "unknown";
+}
+
+const std::vector<std::string>& runStatusNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (int i = 0; i <= static_cast<int>(RunStatus::estopped); ++i) v.emplace_back(toString(static_cast<RunStatus>(i)));
+    return v;
+  }();
+  return names;
+}
+
+const char* toString(EventKind k) {
+  switch (k) {
+    case EventKind::gain: return "gain";
+    case EventKind::plant: return "plant";
+    case EventKind::safety: return "safety";
+  }
+  return "gain";
 }
 
 Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
@@ -148,6 +168,7 @@ void Run::applyPendingChanges() noexcept {
     exp_.controller->setParam(p.index, std::span<const double>(p.values.data(), static_cast<std::size_t>(p.count)));
     if (ev) {
       ev->t = t;
+      ev->kind = EventKind::gain;
       ev->paramIndex = p.index;
       ev->count = static_cast<int>(std::max<std::size_t>(nOld, static_cast<std::size_t>(p.count)));
       ev->oldValues = old;
@@ -156,6 +177,24 @@ void Run::applyPendingChanges() noexcept {
     }
   }
   pendingCount_ = 0;
+}
+
+void Run::drainPlantEvents() noexcept {
+  for (;;) {
+    const std::size_t n = exp_.plant->pollEvents(plantEvents_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t slot = eventsPublished_.load(std::memory_order_relaxed);
+      if (slot >= events_.size()) return;  // full: the rest is dropped (4096 per run)
+      ParamEvent& ev = events_[slot];
+      ev.t = plantEvents_[i].t;
+      ev.kind = plantEvents_[i].safety ? EventKind::safety : EventKind::plant;
+      ev.paramIndex = -1;
+      ev.count = 0;
+      ev.plant = plantEvents_[i];
+      eventsPublished_.store(slot + 1, std::memory_order_release);
+    }
+    if (n < plantEvents_.size()) return;
+  }
 }
 
 void Run::finish(RunStatus s, const char* cause) noexcept {
@@ -231,6 +270,7 @@ bool Run::step() noexcept {
     return false;
   }
   const auto ps = plant.step(tau_);
+  drainPlantEvents();
   tauPrev_ = plant.appliedTorque();
   fillTorque(tauPrev_);
   if (haveRow) recorder_.commitRow();
@@ -280,6 +320,24 @@ std::vector<JointMetrics> runMetrics(const Run& run) {
   return out;
 }
 
+json eventJson(const ParamEvent& ev, const std::vector<ctrl::ParamSpec>& specs) {
+  if (ev.kind == EventKind::gain) {
+    const auto idx = static_cast<std::size_t>(ev.paramIndex);
+    return {{"t", ev.t},
+            {"kind", "gain"},
+            {"name", idx < specs.size() ? specs[idx].name : std::string("?")},
+            {"old", std::vector<double>(ev.oldValues.begin(), ev.oldValues.begin() + ev.count)},
+            {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}};
+  }
+  const auto& p = ev.plant;
+  json j = {{"t", ev.t}, {"kind", toString(ev.kind)}, {"type", p.type}, {"joint", p.joint}, {"value", p.value},
+            {"limit", p.limit}};
+  if (p.duration > 0 || std::string_view(p.type) == "saturation" || std::string_view(p.type) == "overrun")
+    j["duration"] = p.duration;
+  if (*p.detail) j["detail"] = p.detail;
+  return j;
+}
+
 json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   const auto& e = run.experiment();
   json joints = json::array();
@@ -289,13 +347,7 @@ json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   const json conds = conditionsJson(e.controller->conditions());
   json events = json::array();
   const auto& specs = e.controller->info().params;
-  for (std::size_t i = 0; i < run.eventCount(); ++i) {
-    const auto& ev = run.event(i);
-    events.push_back({{"t", ev.t},
-                      {"name", specs[static_cast<std::size_t>(ev.paramIndex)].name},
-                      {"old", std::vector<double>(ev.oldValues.begin(), ev.oldValues.begin() + ev.count)},
-                      {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}});
-  }
+  for (std::size_t i = 0; i < run.eventCount(); ++i) events.push_back(eventJson(run.event(i), specs));
   const auto& end = run.end();
   json j = {{"controller", e.controllerId},
             {"status", toString(run.status())},

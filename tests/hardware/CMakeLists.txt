@@ -14,9 +14,15 @@ add_executable(test_hardware
   pty_session_test.cpp
   calibration_test.cpp
   backend_test.cpp
+  truth_test.cpp
   canopen_test.cpp
 )
 target_link_libraries(test_hardware PRIVATE robustlab_hardware GTest::gtest_main robustlab_warnings)
+# Some tests run `labctl hw …` as a separate program (port locking, exit codes, the driver process).
+if(TARGET labctl)
+  target_compile_definitions(test_hardware PRIVATE LABCTL_PATH="$<TARGET_FILE:labctl>")
+  add_dependencies(test_hardware labctl)
+endif()
 # The Chapter 5 presets through the driver need the lab's run loop.
 if(TARGET robustlab_lab)
   target_sources(test_hardware PRIVATE ch5_driver_test.cpp)

@@ -156,7 +156,8 @@ TEST(ArmPlant, DirectPositionBaselineTracks) {
     if (k > 50) maxErr = std::max(maxErr, (r.arm.q() - cmd).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(maxErr, 0.05);
-  EXPECT_EQ(r.arm.eventCount(), 0u);
+  EXPECT_EQ(countEvents(r.arm, EventKind::saturation), 0);
+  EXPECT_EQ(countEvents(r.arm, EventKind::approach_done), 1);
   EXPECT_NEAR(r.arm.time(), 3.0, 1e-9);
   const auto h = r.arm.health();
   EXPECT_EQ(h.cycles, 300);
@@ -184,31 +185,63 @@ TEST(ArmPlant, TorqueModeUsesTheConverter) {
     ASSERT_EQ(res.status, rl::sim::PlantStatus::ok) << res.cause;
   }
   EXPECT_LT((r.arm.q() - target).cwiseAbs().maxCoeff(), 0.03);
-  EXPECT_EQ(countEvents(r.arm, EventKind::command_refused_speed), 0);
+  EXPECT_EQ(countEvents(r.arm, EventKind::saturation), 0);
 }
 
-TEST(ArmSafety, CommandsBeyondLimitsAreRefusedAndLogged) {
+// Issue 10.2: limits saturate (clamp + slew limit) instead of refusing; each
+// saturation episode is one event with its duration; the run counts the steps.
+TEST(ArmSafety, LimitsSaturateAndEachEpisodeIsAnEvent) {
   ArmRig r({}, ArmConfig::coolArm(), positionMode(0.01));
   r.arm.reset(Vec::Zero(3), Vec::Zero(3));
   Vec cmd = Vec::Zero(3);
-  cmd[0] = 2.6;  // beyond max 2.5
+  cmd[0] = 2.6;  // beyond max 2.5, and 260 rad/s from 0: clamped, then slew-limited
   ASSERT_EQ(r.arm.step(cmd).status, rl::sim::PlantStatus::ok);
-  EXPECT_EQ(r.arm.lastGoal()[0], 0.0);  // refused, not clipped to 2.5
-  EXPECT_EQ(countEvents(r.arm, EventKind::command_refused_position), 1);
-  cmd[0] = 0.5;  // 0.5 rad in 10 ms = 50 rad/s > 6 rad/s
+  EXPECT_NEAR(r.arm.lastGoal()[0], 6.0 * 0.01, 1e-12);  // max_speed · Ts towards the goal
+  for (int k = 0; k < 60; ++k) ASSERT_EQ(r.arm.step(cmd).status, rl::sim::PlantStatus::ok);
+  EXPECT_NEAR(r.arm.lastGoal()[0], 2.5, 1e-12);  // clamped to the limit, never beyond
+  EXPECT_EQ(countEvents(r.arm, EventKind::saturation), 0);  // the episode is still open
+  cmd[0] = 2.45;  // inside the limits, within the speed limit: no saturation
   ASSERT_EQ(r.arm.step(cmd).status, rl::sim::PlantStatus::ok);
-  EXPECT_EQ(r.arm.lastGoal()[0], 0.0);
-  EXPECT_EQ(countEvents(r.arm, EventKind::command_refused_speed), 1);
-  cmd[0] = 0.05;  // 5 rad/s: accepted
-  ASSERT_EQ(r.arm.step(cmd).status, rl::sim::PlantStatus::ok);
-  EXPECT_EQ(r.arm.lastGoal()[0], 0.05);
+  EXPECT_EQ(r.arm.lastGoal()[0], 2.45);
+  ASSERT_EQ(countEvents(r.arm, EventKind::saturation), 1);
+  ArmEvent ep{};
+  for (const auto& e : r.arm.events())
+    if (e.kind == EventKind::saturation) ep = e;
+  EXPECT_EQ(ep.joint, 0);
+  EXPECT_NEAR(ep.t, 0.0, 1e-12);
+  EXPECT_NEAR(ep.duration, 0.61, 1e-9);  // 61 steps of 10 ms
+  EXPECT_EQ(ep.value, 61);
+  EXPECT_EQ(ep.what, saturated::position | saturated::speed);
+  const RunStats st = r.arm.stats();
+  EXPECT_EQ(st.steps, 62);
+  EXPECT_EQ(st.joints[0].saturated, 61);
+  EXPECT_EQ(st.joints[0].positionClamped, 61);  // 2.6 commanded every step
+  EXPECT_EQ(st.joints[0].speedLimited, 41);     // 0.06 rad a step until 2.46, then 0.04 to the limit
+  EXPECT_EQ(st.joints[1].saturated, 0);
+  // A non-finite command keeps the goal and is counted.
   cmd[1] = std::nan("");
   ASSERT_EQ(r.arm.step(cmd).status, rl::sim::PlantStatus::ok);
   EXPECT_EQ(countEvents(r.arm, EventKind::command_refused_invalid), 1);
-  const auto ev = r.arm.events();
-  EXPECT_EQ(ev[0].joint, 0);
-  EXPECT_EQ(ev[0].value, 2.6);
-  EXPECT_EQ(ev[0].limit, 2.5);
+  EXPECT_EQ(r.arm.stats().joints[1].invalid, 1);
+}
+
+// Issue 10.2: τ is clipped to the torque limit before (5.4), so a wound-up
+// controller asks for goals within k_p⁻¹ τ_max of q, never 15 rad away.
+TEST(ArmSafety, TorqueIsClippedBeforeTheConverter) {
+  ArmPlantOptions o;
+  o.controlPeriod = 0.005;
+  ArmRig r({}, ArmConfig::coolArm(), o);
+  r.arm.reset(Vec::Zero(3), Vec::Zero(3));
+  Vec tau = Vec::Constant(3, 361.0);  // what absmc_pid asked for in the report
+  ASSERT_EQ(r.arm.step(tau).status, rl::sim::PlantStatus::ok);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.arm.lastGoal()[i] - 0.0, 3.6 / 23.0, 2 * units::kRadPerTick) << i;
+    EXPECT_NEAR(r.arm.appliedTorque()[i], 3.6, 0.1) << i;
+  }
+  EXPECT_EQ(r.arm.stats().joints[0].torqueClipped, 1);
+  // The arm moves (it was refused and frozen before).
+  for (int k = 0; k < 100; ++k) r.arm.step(tau);
+  EXPECT_GT(r.arm.q().minCoeff(), 0.3);
 }
 
 TEST(ArmSafety, OverloadAndOverheatingStopAndTorqueOff) {

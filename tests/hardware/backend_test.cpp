@@ -1,6 +1,6 @@
 // The server-facing hardware backend over the pty emulator: one run owns the
 // arm at a time, emergency stop, status JSON with the bus health.
-#include "robustlab/hardware/backend.hpp"
+#include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/hardware/emulator.hpp"
 
 #include <gtest/gtest.h>
@@ -10,11 +10,11 @@ using rl::sim::Vec;
 
 namespace {
 // Generous margins: the emulator thread shares a possibly loaded machine.
-BusConfig testBus() {
-  BusConfig b;
-  b.latencyMargin = std::chrono::milliseconds(30);
-  b.retries = 3;
-  return b;
+LocalBackendOptions testBus() {
+  LocalBackendOptions o;
+  o.bus.latencyMargin = std::chrono::milliseconds(30);
+  o.bus.retries = 3;
+  return o;
 }
 ArmConfig testArm() {
   auto c = ArmConfig::coolArm();
@@ -28,7 +28,7 @@ TEST(HardwareBackend, OneRunOwnsTheArmAtATime) {
   c.torqueEnabled = true;
   PtyEmulator emu(c);
   emu.start();
-  HardwareBackend hw(emu.path(), testArm(), testBus());
+  LocalHardwareBackend hw(emu.path(), testArm(), testBus());
   emu.withCore([](ServoBusEmulator& e) { EXPECT_EQ(e.reg8(1, addr::torque_enable), 0); });  // start-up
   EXPECT_FALSE(hw.busy());
   {
@@ -61,11 +61,11 @@ TEST(HardwareBackend, EmergencyStopTorquesOffTheRunningArm) {
   EmulatorConfig c;
   PtyEmulator emu(c);
   emu.start();
-  HardwareBackend hw(emu.path(), testArm(), testBus());
+  LocalHardwareBackend hw(emu.path(), testArm(), testBus());
   auto plant = hw.lease("run", rl::sim::CommandKind::position, 0.01);
   plant->reset(Vec::Zero(3), Vec::Zero(3));
   ASSERT_EQ(plant->step(Vec::Zero(3)).status, rl::sim::PlantStatus::ok);
-  hw.emergencyStop();
+  hw.emergencyStop("test");
   emu.withCore([](ServoBusEmulator& e) {
     for (std::uint8_t id : {1, 2, 3}) EXPECT_EQ(e.reg8(id, addr::torque_enable), 0);
   });
@@ -80,7 +80,7 @@ TEST(HardwareBackend, EmergencyStopTorquesOffTheRunningArm) {
 
 TEST(HardwareBackend, BadPortIsAClearError) {
   try {
-    HardwareBackend hw("/nonexistent/ttyUSB9", ArmConfig::coolArm());
+    LocalHardwareBackend hw("/nonexistent/ttyUSB9", ArmConfig::coolArm());
     FAIL();
   } catch (const TransportError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/ttyUSB9"), std::string::npos);

@@ -2,23 +2,26 @@
 // serial port (a real adapter, or an emulator's link), one arm, and at most
 // one run owning it at a time.
 //
-//   HardwareBackend hw("/dev/ttyUSB0", ArmConfig::load(path));
 //   auto plant = hw.lease(runId, controllerCommandKind, Ts);  // HardwareBusy if taken
-//   experiment.plant = std::move(plant);                      // the run steps it
-//   hw.clientDisconnected() / clientReconnected()             // WebSocket client of the run
-//   hw.emergencyStop()                                        // endpoint and dashboard button
-//   hw.status()                                               // JSON for the dashboard
+//   plant->beginApproach(q0); while (!plant->approachStep().done) …;  // phase "moving_to_start"
+//   plant->start();                                            // time 0 of the run
+//   plant->step(command) …                                     // the run
+//   plant->finishRun(); plant->stats();                        // saturation, overruns
+//   hw.clientDisconnected() / clientReconnected()              // WebSocket client of the run
+//   hw.emergencyStop(who)                                      // endpoint and dashboard button
+//   hw.status()                                                // JSON for the dashboard
 //
-// Opening the backend switches torque off on every servo (start-up), installs
-// the signal/exit torque-off handlers for the port, and the destructor
-// switches torque off again. A lease is an ArmPlant (with its safety
-// watchdog thread) that gives the arm back when destroyed.
+// Two implementations: LocalHardwareBackend drives the bus in this process
+// (local_backend.hpp); DriverHardwareBackend (driver.hpp) runs it in a
+// separate driver process that labd starts and talks to over a local socket,
+// so that the arm is brought to a safe state when labd dies by any signal.
 #pragma once
 
 #include "robustlab/hardware/arm.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <memory>
-#include <mutex>
 #include <string>
 
 namespace rl::hw {
@@ -28,49 +31,54 @@ class HardwareBusy : public HardwareError {
   using HardwareError::HardwareError;
 };
 
+// The plant of one run on the arm. reset() is the blocking form of the
+// phases (approach q0, then start); labd calls the phases itself.
+class HardwarePlant : public sim::Plant {
+ public:
+  bool measuresItself() const override { return true; }
+  // Torque on and the start of the smooth move to q0. Throws HardwareError
+  // (q0 outside the limits, torque not confirmed on, the arm not answering).
+  virtual void beginApproach(sim::CVecRef q0) = 0;
+  // One ~20 ms step of the move; done / failed / progress.
+  virtual ApproachStatus approachStep() noexcept = 0;
+  // Time 0 of the run. Throws HardwareError when torque is off meanwhile.
+  virtual void start() = 0;
+  // Closes open saturation/overrun episodes (their events are then polled).
+  virtual void finishRun() noexcept = 0;
+  virtual RunStats stats() const = 0;
+  virtual bool estopped() const = 0;
+  // The arm's events from `cursor` on (the driver process forwards them).
+  virtual std::size_t eventsFrom(std::size_t& cursor, std::span<ArmEvent> out) const noexcept {
+    (void)cursor;
+    (void)out;
+    return 0;
+  }
+  void reset(sim::CVecRef q0, sim::CVecRef qd0) override;
+};
+
 class HardwareBackend {
  public:
-  // Throws TransportError / HardwareError naming the port or servo at fault.
-  HardwareBackend(std::string port, ArmConfig config, BusConfig bus = {});
-  ~HardwareBackend();
-  HardwareBackend(const HardwareBackend&) = delete;
-  HardwareBackend& operator=(const HardwareBackend&) = delete;
-
+  virtual ~HardwareBackend() = default;
   // The plant for one run. Throws HardwareBusy naming the run that owns the
-  // arm, or HardwareError when a servo does not answer.
-  std::unique_ptr<sim::Plant> lease(const std::string& runId, sim::CommandKind command, double controlPeriod);
-  bool busy() const;
-  std::string owner() const;
-
-  void emergencyStop() noexcept;
-  void clientDisconnected() noexcept;
-  void clientReconnected() noexcept;
-
-  // {"backend": "hardware", "port", "arm", "owner", "torque_off", "holding",
-  //  "health": {"cycle_ms", "mean_cycle_ms", "max_cycle_ms", "cycles", "overruns",
-  //  "retries", "timeouts", "checksum_errors", "failures", "servo_errors"},
-  //  "events": [...last 20...]}
-  nlohmann::json status() const;
-  const ArmConfig& config() const { return config_; }
-
- private:
-  friend class LeasedArmPlant;
-  void detach(const BusHealth& last, std::vector<ArmEvent> events);
-  void release();
-
-  std::string port_;
-  ArmConfig config_;
-  std::unique_ptr<SerialPort> serial_;
-  std::unique_ptr<Bus> bus_;
-  mutable std::mutex mutex_;
-  std::string owner_;
-  ArmPlant* current_ = nullptr;
-  BusHealth lastHealth_;
-  std::vector<ArmEvent> lastEvents_;
-  int signalSlot_ = -1;
+  // arm, or HardwareError when the arm is not ready (disconnected, a servo
+  // not answering, torque not confirmed off).
+  virtual std::unique_ptr<HardwarePlant> lease(const std::string& runId, sim::CommandKind command,
+                                               double controlPeriod) = 0;
+  virtual bool busy() const = 0;
+  virtual std::string owner() const = 0;
+  // Torque off on every servo at once (and the owning run's plant faults).
+  // `who` names the person or client ("127.0.0.1 (local user)").
+  virtual void emergencyStop(const std::string& who) noexcept = 0;
+  virtual void clientDisconnected() noexcept = 0;
+  virtual void clientReconnected() noexcept = 0;
+  // {"backend": "hardware", "port", "arm", "state", "owner", "phase",
+  //  "torque_off" (every servo read back off), "torque": ["on"|"off"|"unknown"…],
+  //  "servos": [...], "holding", "health": {...}, "events": [...last 20...],
+  //  "warnings": [...], "hint", "last_estop"}
+  virtual nlohmann::json status() const = 0;
+  virtual const ArmConfig& config() const = 0;
 };
 
 nlohmann::json toJson(const BusHealth& h);
-nlohmann::json toJson(const ArmEvent& e);
 
 }  // namespace rl::hw

@@ -2,14 +2,26 @@
 // ACTION, RESET and SYNC_WRITE over a ByteStream, with reply timeouts,
 // bounded retries and resynchronisation after garbage.
 //
-// Every transaction: drop stale input, send the instruction, then (when the
-// servo is expected to answer; the timeout also covers bytes of an earlier
-// broadcast still on the wire) collect bytes until a status packet from the
-// addressed ID with the expected length arrives or the reply timeout passes.
-// A reply is accepted only if its checksum is valid, its ID is the addressed
-// one and its length is the expected one; a checksum error anywhere in the
-// attempt fails the attempt (nothing read from a corrupted exchange is ever
-// returned). Failed attempts are retried up to `retries` times.
+// Every transaction: drop stale input, send the instruction, skip our own
+// bytes when the adapter echoes them (detectEcho()), then (when the servo is
+// expected to answer) collect bytes until a status packet from the addressed
+// ID with the expected length arrives or the reply timeout passes. A reply is
+// accepted only if its checksum is valid, its ID is the addressed one and its
+// length is the expected one; a checksum error anywhere in the attempt fails
+// the attempt (nothing read from a corrupted exchange is ever returned).
+// Failed attempts are retried up to `retries` times.
+//
+// Reply timeout (automatic): the wire time of request and reply at the line
+// rate (so 9,615 bps waits 12.5 ms for a ping, 1 Mbps 0.12 ms), the servo's
+// return delay, the adapter's USB latency allowance (its latency timer: FTDI
+// default 16 ms, 1 ms once lowered) and an OS scheduling margin, plus the
+// bytes of earlier reply-less writes still on the wire.
+//
+// Late replies: a servo that timed out may still answer after its timeout (a
+// latency above the allowance). Such a reply would pass for the answer to the
+// next request to the same servo, so after a timeout that servo is
+// quarantined: the next transaction to it first waits out `lateWindow` and
+// drops (and counts, BusStats::lateReplies) whatever arrives meanwhile.
 //
 // Per-transaction calls never allocate, lock or throw; results are status
 // values. scan() (diagnostics) may allocate.
@@ -19,6 +31,7 @@
 #include "robustlab/hardware/protocol.hpp"
 #include "robustlab/hardware/transport.hpp"
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <span>
@@ -44,13 +57,15 @@ struct Reply {
 };
 
 struct BusConfig {
-  // Fixed reply timeout; 0 = automatic: wire time of request and reply at the
-  // line rate + the servos' return delay + latencyMargin.
+  // Fixed reply timeout; 0 = automatic (see above).
   std::chrono::microseconds replyTimeout{0};
-  std::chrono::microseconds latencyMargin{5000};  // USB/OS latency allowance
+  std::chrono::microseconds latencyMargin{5000};  // OS scheduling allowance
+  std::chrono::microseconds usbLatency{0};        // the adapter's latency timer (FTDI default 16 ms)
+  std::chrono::microseconds lateWindow{0};        // quarantine after a timeout; 0 = 2 × usbLatency + latencyMargin
   double returnDelay = 500e-6;                    // s, the servos' return delay setting
   int retries = 2;                                // extra attempts after the first
   std::uint8_t statusReturnLevel = 2;             // 0: ping only, 1: +read, 2: all
+  bool echo = false;                              // the adapter echoes what we send (detectEcho())
 };
 
 struct BusStats {
@@ -64,6 +79,8 @@ struct BusStats {
   std::uint64_t failures = 0;        // transactions that failed after all retries
   std::uint64_t servoErrors = 0;     // replies carrying error bits
   std::uint64_t garbageBytes = 0;    // bytes skipped while resynchronising
+  std::uint64_t echoBytes = 0;       // our own bytes skipped (echoing adapter)
+  std::uint64_t lateReplies = 0;     // replies that came after their timeout (dropped)
 };
 
 struct ScanEntry {
@@ -96,21 +113,35 @@ class Bus {
                   std::span<const std::uint8_t> ids, std::span<const std::uint8_t> data) noexcept;
 
   // Pings IDs first..last at each rate, then reads the model number and
-  // firmware of each servo found. Restores the original rate afterwards.
+  // firmware of each servo found. Each ping waits its wire time at that rate,
+  // the longest return delay (508 µs), the USB latency allowance and
+  // `margin`. Restores the original rate afterwards.
   std::vector<ScanEntry> scan(const std::vector<double>& bauds, std::uint8_t first = 0,
                               std::uint8_t last = proto::kMaxId,
-                              std::chrono::microseconds timeout = std::chrono::microseconds(3000));
+                              std::chrono::microseconds margin = std::chrono::microseconds(3000));
+
+  // Sends a PING to `probeId` and looks at what comes back: our own request
+  // (an echoing adapter) or not. Sets config().echo and returns it. Call
+  // with no traffic on the bus.
+  bool detectEcho(std::uint8_t probeId = proto::kMaxId) noexcept;
 
   const BusStats& stats() const noexcept { return stats_; }
   void resetStats() noexcept { stats_ = {}; }
   BusConfig& config() noexcept { return config_; }
   ByteStream& stream() noexcept { return stream_; }
+  // When the bytes of the last reply-less write (SYNC_WRITE) are off the wire.
+  Clock::time_point wireFreeAt() const noexcept { return wireFree_; }
+  // Expected duration of one exchange (s): wire time of both packets at the
+  // line rate + return delay + USB latency allowance (no OS margin).
+  double transactionTime(std::size_t requestBytes, std::size_t replyBytes) const noexcept;
+  std::chrono::microseconds timeoutFor(std::size_t requestBytes, std::size_t replyBytes) const noexcept;
 
  private:
   Reply transact(const proto::Frame& request, std::uint8_t id, bool expectReply,
                  std::size_t replyParams, std::span<std::uint8_t> out) noexcept;
-  std::chrono::microseconds timeoutFor(std::size_t requestBytes, std::size_t replyBytes) const noexcept;
   bool replyExpected(std::uint8_t id, proto::Instruction inst) const noexcept;
+  void waitOutLateReplies(std::uint8_t id) noexcept;
+  long skipEcho(const proto::Frame& request, std::size_t& echoLeft, std::span<std::uint8_t> rx, long r) noexcept;
 
   ByteStream& stream_;
   BusConfig config_;
@@ -118,8 +149,10 @@ class Bus {
   proto::Frame frame_;
   BusStats stats_;
   std::uint64_t garbageSeen_ = 0;
-  std::chrono::microseconds scanTimeout_{0};
+  std::chrono::microseconds scanMargin_{-1};
+  double scanReturnDelay_ = 0;
   Clock::time_point wireFree_{};  // when the bytes of the last reply-less write are off the wire
+  std::array<Clock::time_point, 256> quarantine_{};  // per ID: late replies possible until then
 };
 
 // The standard Dynamixel rates tried by a scan: 1 Mbps, 500k, 400k, 250k,

@@ -1,13 +1,17 @@
 // Command-line entry points of the hardware layer, wired into
 // `labctl hw scan|emulate|calibrate` (argv[0] is the subcommand name):
 //
-//   labctl hw scan --port PATH [--baud B[,B...]|all] [--ids FIRST-LAST] [--timeout-ms N] [--json]
-//   labctl hw emulate --link PATH [--baud B] [--ids 1,2,3] [--model rx28|rx64]
+//   labctl hw scan --port PATH [--baud B[,B...]|all] [--ids FIRST-LAST] [--timeout-ms N]
+//                  [--usb-latency-ms MS] [--json]
+//   labctl hw setup --port PATH --id ID [--new-id NEW] [--baud B] [--return-delay US] [--from-baud B0]
+//   labctl hw emulate --link PATH [--baud B] [--ids 1,2,3] [--model rx28|rx64] [--factory]
 //                     [--return-delay US] [--arm none|cool3] [--payload KG] [--load-inertia KGM2]
+//                     [--echo] [--usb-latency-ms MS] [--silent IDS] [--stuck-torque IDS]
 //                     [--drop P] [--bad-checksum P] [--corrupt P]
 //                     [--garbage P] [--seed N] [--torque-on]
 //   labctl hw calibrate --port PATH [--config FILE] [--out FILE] [--step RAD]
-//                       [--duration S] [--repeats N] [--json]
+//                       [--duration S] [--repeats N] [--usb-latency-ms MS] [--json]
+//   labctl hw driver   (internal: the hardware driver process on fds 3 and 4; labd starts it)
 //
 // Exit codes: 0 success, 2 bad input (the message names the option and what
 // is allowed), 1 anything else (port or bus failure).
@@ -21,5 +25,6 @@ int runHwCommand(int argc, char** argv);
 int runScanCommand(int argc, char** argv);
 int runEmulatorCommand(int argc, char** argv);
 int runCalibrateCommand(int argc, char** argv);
+int runSetupCommand(int argc, char** argv);
 
 }  // namespace rl::hw

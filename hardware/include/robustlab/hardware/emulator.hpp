@@ -51,6 +51,21 @@ struct FaultInjection {
   double corruptByte = 0.0;     // probability one random reply byte is flipped
   double garbageBefore = 0.0;   // probability 1..8 random bytes precede a reply
   std::uint64_t seed = 1;
+  // Servos that hear nothing and never answer (a loose cable, a dead servo).
+  std::vector<std::uint8_t> silentIds;
+  // Servos that acknowledge TORQUE_ENABLE = 0 but keep their torque on (what
+  // a host that trusts the acknowledgement cannot see).
+  std::vector<std::uint8_t> stuckTorqueIds;
+};
+
+// What sits between the wire and the host (PtyEmulator only).
+struct AdapterModel {
+  // The adapter echoes every transmitted byte back to the host (RS-485
+  // adapters without receiver blanking; some USB-TTL half-duplex hacks).
+  bool echo = false;
+  // USB latency (s): received bytes reach the host only when the adapter's
+  // latency timer expires after the last byte (FTDI default 16 ms).
+  double usbLatency = 0.0;
 };
 
 struct EmulatorConfig {
@@ -64,7 +79,11 @@ struct EmulatorConfig {
   sim::ModelPtr arm;                 // coupled arm dynamics (overrides loadInertia)
   sim::Vec viscous, coulomb;         // joint friction
   FaultInjection faults;
+  AdapterModel adapter;
   bool torqueEnabled = false;        // start with torque on (a host died mid-run)
+  // Factory-fresh servos: 57,143 bps (baud register 34) and a 500 µs return
+  // delay (250), whatever baudValue / returnDelayValue say.
+  bool factory = false;
 };
 
 // Transport-free core: packets in, status packets out, at explicit times.
@@ -103,6 +122,12 @@ class ServoBusEmulator {
   // Every servo's current id (changes with WRITE to address 3).
   std::vector<std::uint8_t> ids() const;
   std::uint64_t packetsHandled() const { return packets_; }
+  // WRITEs (or SYNC_WRITE parts) that changed an EEPROM entry of a servo.
+  std::uint64_t eepromWrites(std::uint8_t id) const;
+  std::uint64_t torqueWrites(std::uint8_t id) const;
+  // Adds or removes a silent servo / a servo whose torque cannot be switched off.
+  void setSilent(std::uint8_t id, bool silent);
+  void setStuckTorque(std::uint8_t id, bool stuck);
 
  private:
   struct Servo {
@@ -112,6 +137,8 @@ class ServoBusEmulator {
     std::uint8_t latched = 0;  // overload stays set until torque limit/enable is rewritten
     double stallTime = 0;
     ServoModel model = ServoModel::rx28;
+    std::uint64_t eepromWrites = 0, torqueWrites = 0;
+    bool silent = false, stuckTorque = false;
   };
   void factoryDefaults(Servo& s, std::uint8_t id);
   std::uint16_t get16(const Servo& s, std::uint8_t a) const;
@@ -186,6 +213,7 @@ class PtyEmulator {
   double now() const;
   PtyPair pty_;
   std::string linkPath_;
+  AdapterModel adapter_;
   ServoBusEmulator core_;
   std::mutex mutex_;
   std::thread thread_;

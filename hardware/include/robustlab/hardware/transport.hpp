@@ -18,6 +18,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -59,10 +60,24 @@ int configureRawTty(int fd, double bps) noexcept;
 // The rate a tty is set to (termios2 c_ospeed), or a negative errno.
 long ttyBaud(int fd) noexcept;
 
+struct SerialOptions {
+  // Own the port exclusively (lock file + TIOCEXCL, port_lock.hpp). Off only
+  // for tests that deliberately share a line.
+  bool exclusive = true;
+  // Who owns it, as other programs are told ("labd (pid 1234)"); empty =
+  // this program's name and pid.
+  std::string owner;
+  // Where sysfs is (tests point it at a fake tree).
+  std::string sysfsRoot = "/sys";
+};
+
+class PortLock;
+
 class SerialPort final : public ByteStream {
  public:
-  // Throws TransportError naming the path and the OS error.
-  SerialPort(const std::string& path, double bps);
+  // Throws PortInUse naming the owner when another program has the port, or
+  // TransportError naming the path and the OS error.
+  SerialPort(const std::string& path, double bps, SerialOptions options = {});
   ~SerialPort() override;
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
@@ -79,13 +94,31 @@ class SerialPort final : public ByteStream {
   // What low-latency settings were applied ("ASYNC_LOW_LATENCY", "latency_timer=1",
   // or "none (not supported by this device)").
   const std::string& lowLatency() const { return lowLatency_; }
+  // The USB adapter's latency timer (ms) as read back from sysfs after trying
+  // to lower it to 1 ms; −1 when the device has none (not an FTDI adapter).
+  int latencyTimerMs() const { return latencyTimerMs_; }
+  // A plain-words warning when the latency timer is above 1 ms (the FTDI
+  // default is 16 ms: replies come up to 16 ms late), with the udev rule that
+  // fixes it; empty otherwise.
+  const std::string& latencyWarning() const { return latencyWarning_; }
+  // True once the device has gone (I/O error, hang-up: an unplugged adapter,
+  // an emulator that exited). It never comes back: reopen the port.
+  bool broken() const noexcept { return broken_; }
 
  private:
+  long fail(int err) noexcept;
   std::string path_;
   int fd_ = -1;
   double baud_ = 0;
   std::string lowLatency_;
+  int latencyTimerMs_ = -1;
+  std::string latencyWarning_;
+  bool broken_ = false;
+  std::unique_ptr<PortLock> lock_;
 };
+
+// The udev rule that sets every FTDI adapter's latency timer to 1 ms.
+const char* ftdiUdevRule();
 
 class PtyPair {
  public:

@@ -8,6 +8,9 @@
 //   stopped   — requestStop() was called;
 //   diverged  — non-finite state or command, or a state beyond the scenario bound;
 //   failed    — the plant or the controller reported a fault.
+// Two more statuses are given by the server, which knows what the loop does
+// not: degraded (a hardware run whose commands saturated for most of it, or
+// that overran its period too often) and estopped (an emergency stop).
 #pragma once
 
 #include "robustlab/controllers/controller.hpp"
@@ -27,19 +30,31 @@
 
 namespace rl::lab {
 
-enum class RunStatus : std::uint8_t { running, completed, stopped, diverged, failed, aborted };
+enum class RunStatus : std::uint8_t { running, completed, stopped, diverged, failed, aborted, degraded, estopped };
 const char* toString(RunStatus s);
+// Every status name, in enum order (API filters, database, dashboard badges).
+const std::vector<std::string>& runStatusNames();
 
 inline constexpr int kMaxDof = 8;
 
-// A parameter change applied by the loop (time, name, old and new values).
+// What a run event is: a gain change applied by the loop, plain news from
+// the plant, or a safety event of the plant (hardware: saturation, overrun,
+// fault, hold, emergency stop).
+enum class EventKind : std::uint8_t { gain, plant, safety };
+const char* toString(EventKind k);
+
+// One run event. Gain changes: time, parameter index, old and new values.
+// Plant and safety events: time, the plant's event (static texts).
 struct ParamEvent {
   double t = 0;
+  EventKind kind = EventKind::gain;
   int paramIndex = -1;
   int count = 0;
   std::array<double, kMaxDof> oldValues{};
   std::array<double, kMaxDof> newValues{};
+  sim::PlantEvent plant;  // kind plant / safety
 };
+using RunEvent = ParamEvent;
 
 struct RunOptions {
   std::optional<double> duration;   // default: the scenario's
@@ -104,9 +119,14 @@ class Run {
   double time() const noexcept { return time_.load(std::memory_order_acquire); }
   long long totalSteps() const { return totalSteps_; }
 
-  // Events applied so far; events below eventCount() are complete.
+  // Events so far (gain changes and the plant's events, in the order the loop
+  // saw them); events below eventCount() are complete.
   std::size_t eventCount() const noexcept { return eventsPublished_.load(std::memory_order_acquire); }
   const ParamEvent& event(std::size_t i) const { return events_[i]; }
+  // Collects the plant's pending events (the loop does it after every step;
+  // call it once the loop has ended for what the plant reported since).
+  // Not concurrent with step().
+  void drainPlantEvents() noexcept;
 
  private:
   void finish(RunStatus s, const char* cause) noexcept;
@@ -142,10 +162,15 @@ class Run {
 
   std::vector<ParamEvent> events_;  // preallocated
   std::atomic<std::size_t> eventsPublished_{0};
+  std::array<sim::PlantEvent, 32> plantEvents_{};
 };
 
 // Metrics of a finished (or partial) run, per joint.
 std::vector<JointMetrics> runMetrics(const Run& run);
+
+// JSON of one event: gain {t, kind: "gain", name, old, new}; plant/safety
+// {t, kind, type, joint, value, limit, duration?, detail?}.
+nlohmann::json eventJson(const ParamEvent& ev, const std::vector<ctrl::ParamSpec>& specs);
 
 // JSON of one run as printed by `labctl run --json` and served by the API.
 nlohmann::json runJson(const Run& run, const std::vector<JointMetrics>& metrics);

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,18 @@ enum class PlantStatus : std::uint8_t { ok, diverged, fault };
 // What a controller's output means to the plant: joint torques (the default),
 // or goal positions for position-commanded servos (the `servo_direct` baseline).
 enum class CommandKind : std::uint8_t { torque, position };
+
+// Something a plant reports during a run — for hardware a saturation
+// episode, an overrun, a fault, a hold, an emergency stop. Texts are static
+// (never allocated), so the run loop can collect events without allocating.
+struct PlantEvent {
+  double t = 0;            // plant time the event refers to (an episode: its start), s
+  bool safety = false;     // a safety event (limits, faults, stops) or plain plant news
+  const char* type = "";   // "saturation", "overrun", "emergency_stop", …
+  int joint = -1;          // −1: the plant as a whole
+  double value = 0, limit = 0, duration = 0;
+  const char* detail = ""; // e.g. what saturated: "torque, speed"
+};
 
 struct PlantStepResult {
   PlantStatus status = PlantStatus::ok;
@@ -51,6 +64,12 @@ class Plant {
   // True when the plant's readings are real measurements (hardware) so that
   // sensing noise must not be added again.
   virtual bool measuresItself() const { return false; }
+  // Events since the previous call, at most out.size() (call again while it
+  // fills `out`). The run loop collects them after every step. Default: none.
+  virtual std::size_t pollEvents(std::span<PlantEvent> out) noexcept {
+    (void)out;
+    return 0;
+  }
 
  private:
   Vec empty_;
