@@ -148,13 +148,24 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
   }
   if (sqlite3_changes(writer_) != 1) throw DbError("run " + std::to_string(r.id) + " is not in the database");
   {
-    Stmt s(writer_, "INSERT INTO events (run_id, seq, t, name, old, new) VALUES (?,?,?,?,?,?)");
+    Stmt s(writer_, "INSERT INTO events (run_id, seq, t, name, old, new, kind, data) VALUES (?,?,?,?,?,?,?,?)");
     long long seq = 0;
     for (const auto& e : r.events) {
-      s.bind(1, r.id).bind(2, seq++).bind(3, e.at("t").get<double>()).bind(4, e.at("name").get<std::string>());
-      s.bind(5, e.at("old").dump()).bind(6, e.at("new").dump());
+      const std::string kind = e.value("kind", std::string("gain"));
+      s.bind(1, r.id).bind(2, seq++).bind(3, e.value("t", 0.0)).bind(7, kind);
+      if (kind == "gain") {
+        s.bind(4, e.at("name").get<std::string>()).bind(5, e.at("old").dump()).bind(6, e.at("new").dump()).bind(8, "{}");
+      } else {
+        s.bind(4, e.value("type", std::string())).bind(5, "null").bind(6, "null");
+        s.bind(8, e.dump(-1, ' ', false, json::error_handler_t::replace));
+      }
       s.run();
     }
+  }
+  {
+    Stmt s(writer_, "UPDATE runs SET hardware=? WHERE id=?");
+    s.bind(1, r.hardware.dump(-1, ' ', false, json::error_handler_t::replace)).bind(2, r.id);
+    s.run();
   }
   if (r.metrics.is_array()) {
     Stmt s(writer_, "INSERT INTO metrics (run_id, joint, joint_name, metric, value, reason) VALUES (?,?,?,?,?,?)");
@@ -216,13 +227,30 @@ std::optional<RunRecord> Database::getRun(long long id, bool details) {
     while (s.step()) r.params[s.text(0)] = json::parse(s.text(1), nullptr, false);
   }
   {
-    Stmt s(reader_, "SELECT t, name, old, new FROM events WHERE run_id=? ORDER BY seq");
+    Stmt s(reader_, "SELECT t, name, old, new, kind, data FROM events WHERE run_id=? ORDER BY seq");
     s.bind(1, id);
-    while (s.step())
-      r.events.push_back({{"t", s.f64(0)},
-                          {"name", s.text(1)},
-                          {"old", json::parse(s.text(2), nullptr, false)},
-                          {"new", json::parse(s.text(3), nullptr, false)}});
+    while (s.step()) {
+      const std::string kind = s.text(4);
+      if (kind == "gain") {
+        r.events.push_back({{"t", s.f64(0)},
+                            {"kind", "gain"},
+                            {"name", s.text(1)},
+                            {"old", json::parse(s.text(2), nullptr, false)},
+                            {"new", json::parse(s.text(3), nullptr, false)}});
+      } else {
+        json e = json::parse(s.text(5), nullptr, false);
+        if (!e.is_object()) e = json::object();
+        e["t"] = s.f64(0);
+        e["kind"] = kind;
+        r.events.push_back(std::move(e));
+      }
+    }
+  }
+  {
+    Stmt s(reader_, "SELECT hardware FROM runs WHERE id=?");
+    s.bind(1, id);
+    if (s.step()) r.hardware = json::parse(s.text(0), nullptr, false);
+    if (r.hardware.is_discarded()) r.hardware = nullptr;
   }
   {
     Stmt s(reader_, "SELECT joint, joint_name, metric, value, reason FROM metrics WHERE run_id=? ORDER BY joint, rowid");

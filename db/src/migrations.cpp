@@ -126,6 +126,14 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // Events with a kind (gain / plant / safety; older rows are gain changes)
+    // and the details of plant and safety events; a hardware run's
+    // saturation and overrun statistics.
+    Migration{"0005-run-events-kind-and-hardware", R"sql(
+ALTER TABLE events ADD COLUMN kind TEXT NOT NULL DEFAULT 'gain';
+ALTER TABLE events ADD COLUMN data TEXT NOT NULL DEFAULT '{}';
+ALTER TABLE runs ADD COLUMN hardware TEXT NOT NULL DEFAULT 'null';
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

@@ -330,8 +330,8 @@ json eventJson(const ParamEvent& ev, const std::vector<ctrl::ParamSpec>& specs) 
             {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}};
   }
   const auto& p = ev.plant;
-  json j = {{"t", ev.t}, {"kind", toString(ev.kind)}, {"type", p.type}, {"joint", p.joint}, {"value", p.value},
-            {"limit", p.limit}};
+  json j = {{"t", ev.t}, {"kind", toString(ev.kind)}, {"type", p.type}, {"name", p.type}, {"joint", p.joint},
+            {"value", p.value}, {"limit", p.limit}};
   if (p.duration > 0 || std::string_view(p.type) == "saturation" || std::string_view(p.type) == "overrun")
     j["duration"] = p.duration;
   if (*p.detail) j["detail"] = p.detail;

@@ -90,7 +90,7 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
 
 Response listRuns(ApiServices& svc, RouteContext& ctx) {
   db::RunFilter f;
-  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted"};
+  const std::vector<std::string>& statuses = lab::runStatusNames();
   if (auto it = ctx.query.find("scenario"); it != ctx.query.end()) f.scenario = it->second;
   if (auto it = ctx.query.find("controller"); it != ctx.query.end()) f.controller = it->second;
   if (auto it = ctx.query.find("status"); it != ctx.query.end() && !it->second.empty()) {
@@ -122,7 +122,8 @@ Response getRun(ApiServices& svc, RouteContext& ctx) {
   j["stored"] = d.live ? d.live->stored() : true;
   j["params_now"] = d.live ? d.live->currentParams() : [&] {
     json p = d.record.params;
-    for (const auto& e : d.record.events) p[e.at("name").get<std::string>()] = e.at("new");
+    for (const auto& e : d.record.events)
+      if (e.value("kind", "gain") == "gain") p[e.at("name").get<std::string>()] = e.at("new");
     return p;
   }();
   return jsonResponse(200, j);

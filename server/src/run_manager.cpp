@@ -15,16 +15,13 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-json valuesJson(const std::array<double, lab::kMaxDof>& v, int count) {
-  return std::vector<double>(v.begin(), v.begin() + std::max(0, count));
-}
-
 std::shared_ptr<const std::string> frameOf(const json& j) { return std::make_shared<const std::string>(j.dump()); }
 
 }  // namespace
 
-BorrowedPlant::BorrowedPlant(std::unique_ptr<sim::Plant> plant)
+BorrowedPlant::BorrowedPlant(std::unique_ptr<sim::Plant> plant, bool deferReset)
     : plant_(std::move(plant)),
+      deferReset_(deferReset),
       dof_(plant_->dof()),
       names_(plant_->jointNames()),
       Ts_(plant_->controlPeriod()),
@@ -45,7 +42,7 @@ void BorrowedPlant::release() {
 }
 
 void BorrowedPlant::reset(sim::CVecRef q0, sim::CVecRef qd0) {
-  if (plant_) plant_->reset(q0, qd0);
+  if (plant_ && !deferReset_) plant_->reset(q0, qd0);
 }
 
 sim::PlantStepResult BorrowedPlant::step(sim::CVecRef tau) noexcept {
@@ -54,7 +51,7 @@ sim::PlantStepResult BorrowedPlant::step(sim::CVecRef tau) noexcept {
 }
 
 json summaryJson(const db::RunRecord& r) {
-  return {{"id", r.id},
+  json j = {{"id", r.id},
           {"backend", r.backend},
           {"scenario", r.scenario},
           {"controller", r.controller},
@@ -69,6 +66,9 @@ json summaryJson(const db::RunRecord& r) {
           {"t", r.tEnd},
           {"steps", r.steps},
           {"samples", r.rows}};
+  // Running: what it does before its loop starts ("moving_to_start"), else "running".
+  if (r.status == "running") j["phase"] = r.phase.empty() ? "running" : r.phase;
+  return j;
 }
 
 json detailJson(const db::RunRecord& r) {
@@ -80,17 +80,18 @@ json detailJson(const db::RunRecord& r) {
   j["end"] = r.status == "running" ? json() : json{{"status", r.status}, {"t", r.tEnd}, {"cause", r.cause}};
   j["channels"] = r.channels;
   j["joints"] = r.joints;
+  j["hardware"] = r.hardware;  // runs on the arm: saturation per joint, overruns (null otherwise)
   return j;
 }
 
 json LiveRun::eventJson(std::size_t i) const {
   if (!run) return meta.events.at(i);
-  const auto& ev = run->event(i);
-  const auto idx = static_cast<std::size_t>(ev.paramIndex);
-  return {{"t", ev.t},
-          {"name", idx < paramNames.size() ? paramNames[idx] : std::string("?")},
-          {"old", valuesJson(ev.oldValues, ev.count)},
-          {"new", valuesJson(ev.newValues, ev.count)}};
+  return lab::eventJson(run->event(i), run->experiment().controller->info().params);
+}
+
+std::string LiveRun::estoppedBy() const {
+  std::lock_guard lock(estopMutex_);
+  return estopBy_;
 }
 
 double LiveRun::eventTime(std::size_t i) const {
@@ -105,6 +106,7 @@ db::RunRecord LiveRun::snapshot(bool details) const {
   }
   db::RunRecord r = meta;
   r.status = "running";
+  r.phase = phase();
   const auto rows = recorder().published();
   r.rows = static_cast<long long>(rows);
   r.steps = rows ? static_cast<long long>(rows - 1) : 0;
@@ -119,6 +121,7 @@ json LiveRun::currentParams() const {
   const std::size_t n = ended() ? final_.events.size() : eventCount();
   for (std::size_t i = 0; i < n; ++i) {
     const json e = ended() ? final_.events.at(i) : eventJson(i);
+    if (e.value("kind", "gain") != "gain") continue;  // plant and safety events change no gain
     p[e.at("name").get<std::string>()] = e.at("new");
   }
   return p;
@@ -173,7 +176,7 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
     // The borrowed plant is leased under the run's id, so the row comes first.
     meta.id = db_.createRun(meta);
     try {
-      auto borrowed = std::make_unique<BorrowedPlant>(hooks.plant(meta.id));
+      auto borrowed = std::make_unique<BorrowedPlant>(hooks.plant(meta.id), static_cast<bool>(hooks.prepare));
       r->borrowed_ = borrowed.get();
       experiment.plant = std::move(borrowed);
       r->run = std::make_unique<lab::Run>(std::move(experiment));
@@ -183,6 +186,8 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
     }
   }
   r->onClients_ = std::move(hooks.clients);
+  hooks.plant = nullptr;
+  r->hooks_ = std::move(hooks);
   r->meta = std::move(meta);
   {
     std::lock_guard lock(mutex_);
@@ -194,6 +199,11 @@ std::shared_ptr<LiveRun> RunManager::start(lab::Experiment experiment, db::RunRe
 
 void RunManager::runThread(std::shared_ptr<LiveRun> r) {
   lab::Run& run = *r->run;
+  // The run's own first phase (the arm moves to its start position).
+  if (r->hooks_.prepare) {
+    r->hooks_.prepare([&run] { return run.stopRequested(); }, [&r](const char* p) { r->phase_.store(p); });
+    r->phase_.store("");
+  }
   if (r->meta.mode == "fast") {
     long long k = 0;
     while (run.step())
@@ -220,9 +230,14 @@ void RunManager::runThread(std::shared_ptr<LiveRun> r) {
       std::this_thread::sleep_until(std::min(wake, Clock::now() + std::chrono::milliseconds(50)));
     }
   }
-  // Give the borrowed plant (the arm) back as soon as the loop has ended.
+  // The hardware's last events (open episodes), its verdict; then give the
+  // borrowed plant (the arm) back as soon as the loop has ended.
+  RunConclusion conclusion;
+  if (r->hooks_.finish) r->hooks_.finish();
+  run.drainPlantEvents();
+  if (r->hooks_.conclude) conclusion = r->hooks_.conclude();
   if (r->borrowed_) r->borrowed_->release();
-  finalize(*r);
+  finalize(*r, conclusion);
   {
     std::lock_guard lock(writeMutex_);
     toStore_.push_back(r);
@@ -230,7 +245,7 @@ void RunManager::runThread(std::shared_ptr<LiveRun> r) {
   writeCv_.notify_one();
 }
 
-void RunManager::finalize(LiveRun& r) {
+void RunManager::finalize(LiveRun& r, const RunConclusion& c) {
   const lab::Run& run = *r.run;
   const auto metrics = lab::runMetrics(run);
   const json doc = lab::runJson(run, metrics);
@@ -243,6 +258,18 @@ void RunManager::finalize(LiveRun& r) {
   f.rows = static_cast<long long>(run.recorder().published());
   f.events = doc.at("events");
   f.metrics = doc.at("joints");
+  f.hardware = c.hardware;
+  // What the loop cannot know: a degraded hardware run, an emergency stop and who pressed it.
+  const std::string by = r.estoppedBy();
+  if (!by.empty() || c.status == "estopped") {
+    f.status = lab::toString(lab::RunStatus::estopped);
+    f.cause = "emergency stop by " + (by.empty() ? std::string("an unknown client") : by) + ": torque off";
+    for (auto& e : f.events)
+      if (e.value("type", "") == "emergency_stop") e["by"] = by.empty() ? json(nullptr) : json(by);
+  } else if (!c.status.empty() && f.status == "completed") {
+    f.status = c.status;
+    f.cause = c.cause;
+  }
   r.final_ = std::move(f);
   r.ended_.store(true, std::memory_order_release);
 }
@@ -308,6 +335,17 @@ int RunManager::activeCount() {
 bool RunManager::requestStop(long long id) {
   auto r = find(id);
   if (!r) return false;
+  r->run->requestStop();
+  return true;
+}
+
+bool RunManager::emergencyStopped(long long id, const std::string& who) {
+  auto r = find(id);
+  if (!r || r->ended()) return false;
+  {
+    std::lock_guard lock(r->estopMutex_);
+    r->estopBy_ = who.empty() ? "an unknown client" : who;
+  }
   r->run->requestStop();
   return true;
 }

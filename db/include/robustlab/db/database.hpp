@@ -3,7 +3,8 @@
 // Schema of the runs (see docs/server.md):
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
-//   events  — gain changes applied during the run (t, name, old, new)
+//   events  — the run's events: gain changes (t, name, old, new) and, with
+//             their kind (0005), the plant's and safety events (data: JSON)
 //   metrics — per joint and metric: value or the reason it is undefined
 //   series  — the samples, per channel in chunks of raw little-endian float64
 //
@@ -48,7 +49,10 @@ struct RunRecord {
   nlohmann::json joints = nlohmann::json::array();      // joint names
   nlohmann::json conditions = nlohmann::json::array();  // of the starting gains
   nlohmann::json params = nlohmann::json::object();     // starting gains {name: [values]}
-  nlohmann::json events = nlohmann::json::array();      // [{t, name, old, new}]
+  // [{t, kind: "gain", name, old, new} | {t, kind: "plant"|"safety", type, joint, value, limit, duration?, …}]
+  nlohmann::json events = nlohmann::json::array();
+  nlohmann::json hardware;                              // runs on the arm: saturation, overruns (null otherwise)
+  std::string phase;                                    // not stored: what a running run does ("moving_to_start")
   nlohmann::json metrics;                               // [{name, metrics, reasons}] or null
 };
 

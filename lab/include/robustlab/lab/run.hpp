@@ -108,6 +108,7 @@ class Run {
 
   // Thread-safe controls.
   void requestStop() noexcept { stopRequested_.store(true, std::memory_order_release); }
+  bool stopRequested() const noexcept { return stopRequested_.load(std::memory_order_acquire); }
   // Queues a validated change (values expanded to the stored size). Returns
   // false when the queue is full. Applied at the start of the next step.
   bool postParamChange(int paramIndex, std::span<const double> values);

@@ -62,8 +62,11 @@ struct StreamCursor {
 // thread once the loop has ended, so nothing steps it concurrently.
 class BorrowedPlant final : public sim::Plant {
  public:
-  explicit BorrowedPlant(std::unique_ptr<sim::Plant> plant);
+  // deferReset: reset() does not reach the plant (the run's prepare hook
+  // brings the arm to its start position itself, on the run thread).
+  explicit BorrowedPlant(std::unique_ptr<sim::Plant> plant, bool deferReset = false);
   void release();
+  sim::Plant* inner() { return plant_.get(); }
 
   int dof() const override { return dof_; }
   std::vector<std::string> jointNames() const override { return names_; }
@@ -77,14 +80,26 @@ class BorrowedPlant final : public sim::Plant {
   const sim::Vec& torqueLimit() const override { return limit_; }
   const sim::Vec& contactForce() const override { return plant_ ? plant_->contactForce() : force_; }
   bool measuresItself() const override { return measures_; }
+  std::size_t pollEvents(std::span<sim::PlantEvent> out) noexcept override {
+    return plant_ ? plant_->pollEvents(out) : 0;
+  }
 
  private:
   std::unique_ptr<sim::Plant> plant_;
+  bool deferReset_ = false;
   int dof_;
   std::vector<std::string> names_;
   double Ts_, t_ = 0;
   bool measures_;
   sim::Vec q_, qd_, tau_, limit_, force_;
+};
+
+// What a hardware run says when its loop has ended: a status that replaces
+// the loop's ("degraded", "estopped") with its cause, and the record's
+// "hardware" block (saturation per joint, overruns).
+struct RunConclusion {
+  std::string status, cause;
+  nlohmann::json hardware;  // null for none
 };
 
 // What a run needs beyond the simulation (the hardware path).
@@ -93,6 +108,18 @@ struct RunHooks {
   // replaces the experiment's (the hardware lease). May throw (ApiError,
   // HardwareBusy…); the run is then not created.
   std::function<std::unique_ptr<sim::Plant>(long long id)> plant;
+  // Called on the run thread before the first step: the run's own first
+  // phase (the move to the start position). `cancelled()` is true once a stop
+  // was requested; `phase(text)` shows what it does ("moving_to_start") in the
+  // run's status. A failure makes the plant's first step fault (the run then
+  // ends failed with that cause).
+  std::function<void(const std::function<bool()>& cancelled, const std::function<void(const char*)>& phase)> prepare;
+  // Called on the run thread once the loop has ended, before the plant is
+  // released: closes what is open (saturation episodes), so the run collects
+  // the plant's last events.
+  std::function<void()> finish;
+  // Then: the run's final word (see RunConclusion).
+  std::function<RunConclusion()> conclude;
   // The run's WebSocket clients while it runs: false when the last one has
   // gone, true when one is attached again. Called from the streamer thread.
   std::function<void(bool connected)> clients;
@@ -121,6 +148,10 @@ class LiveRun {
 
   // A snapshot in the stored form (status, time reached, events so far…).
   db::RunRecord snapshot(bool details) const;
+  // What a running run is doing before its loop ("moving_to_start"), or "".
+  const char* phase() const { return phase_.load(); }
+  // Who pressed the emergency stop of this run ("" when nobody did).
+  std::string estoppedBy() const;
   // The gains now: the starting ones with the events applied.
   nlohmann::json currentParams() const;
 
@@ -130,6 +161,10 @@ class LiveRun {
   std::atomic<bool> ended_{false}, stored_{false}, deleteRequested_{false};
   BorrowedPlant* borrowed_ = nullptr;  // owned by run->experiment(); released when the loop ends
   std::function<void(bool)> onClients_;
+  RunHooks hooks_;  // prepare, finish, conclude (run thread)
+  std::atomic<const char*> phase_{""};
+  mutable std::mutex estopMutex_;
+  std::string estopBy_;
   std::mutex threadMutex_;  // joins from the streamer and from shutdown()
   std::thread thread_;
   void join();
@@ -171,6 +206,8 @@ class RunManager {
 
   // Stop / delete (a running run is stopped first; deletion happens once stored).
   bool requestStop(long long id);
+  // The run on the arm was emergency-stopped by `who`: it ends "estopped".
+  bool emergencyStopped(long long id, const std::string& who);
   bool remove(long long id);
 
   // Subscribes to a live run, or replays a stored one. False if there is no such run.
@@ -184,7 +221,7 @@ class RunManager {
 
  private:
   void runThread(std::shared_ptr<LiveRun> r);
-  void finalize(LiveRun& r);
+  void finalize(LiveRun& r, const RunConclusion& c);
   void writerLoop();
   void streamerLoop();
   void streamTick(LiveRun& r, bool progressTick);
