@@ -3,16 +3,19 @@
 //
 //   labd [--port 8080] [--db data/robustlab.db] [--web DIR] [--bind 127.0.0.1]
 //        [--allow-origin ORIGIN]... [--scenarios DIR] [--threads N]
-//        [--hardware PORT [--arm-config FILE]]
+//        [--hardware PORT [--arm-config FILE] [--usb-latency-ms MS]]
 //
 // --hardware: the serial port of the arm (a USB2Dynamixel's /dev/ttyUSB0, or
 // the link of `labctl hw emulate`); runs with "backend": "hardware" lease it.
+// The bus is driven by a separate driver process (`labd hw-driver`) that
+// switches torque off when labd dies by any signal (docs/hardware.md).
 //
 // --port 0 picks a free port; the chosen URL is printed on start:
 //   RobustLab listening on http://127.0.0.1:8080/
 // SIGINT / SIGTERM: running runs are stopped and stored, then labd exits 0.
 #include "robustlab/db/database.hpp"
-#include "robustlab/hardware/backend.hpp"
+#include "robustlab/hardware/driver.hpp"
+#include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/http_server.hpp"
 #include "robustlab/server/routes.hpp"
@@ -20,11 +23,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <iostream>
 
 int main(int argc, char** argv) {
   using namespace rl;
+  // `labd hw-driver`: the hardware driver process labd starts for --hardware
+  // (hardware/include/robustlab/hardware/driver.hpp), on fds 3 and 4.
+  if (argc >= 2 && std::string(argv[1]) == "hw-driver") return hw::runDriverProcess(3, 4);
   CLI::App app{"labd — RobustLab lab server: dashboard, JSON API and WebSocket run streams"};
   server::ServerOptions opt;
   std::string dbPath = "data/robustlab.db";
@@ -45,6 +53,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--hardware", hardwarePort, "serial port of the arm (or an emulator's link); enables hardware runs");
   app.add_option("--arm-config", armConfig, "arm configuration (JSON) for --hardware")->capture_default_str();
+  double usbLatencyMs = -1;
+  app.add_option("--usb-latency-ms", usbLatencyMs,
+                 "USB latency allowance of the serial adapter (ms; default: its latency timer from sysfs)")
+      ->check(CLI::Range(0.0, 255.0));
+  bool inProcess = false;
+  app.add_flag("--hardware-in-process", inProcess,
+               "drive the bus inside labd instead of a separate driver process (debugging only: a labd crash "
+               "then leaves the arm's torque on)");
   bool printRoutes = false;
   app.add_flag("--print-routes", printRoutes, "print the route table (Markdown, as in docs/api.md) and exit");
   CLI11_PARSE(app, argc, argv);
@@ -67,7 +83,17 @@ int main(int argc, char** argv) {
     // The arm outlives the run manager: its runs hold leases on it.
     std::unique_ptr<hw::HardwareBackend> hardware;
     if (!hardwarePort.empty()) {
-      hardware = std::make_unique<hw::HardwareBackend>(hardwarePort, hw::ArmConfig::load(armConfig));
+      const hw::ArmConfig arm = hw::ArmConfig::load(armConfig);
+      if (inProcess) {
+        hw::LocalBackendOptions o;
+        o.usbLatencyMs = usbLatencyMs;
+        o.serial.owner = "labd (pid " + std::to_string(getpid()) + ")";
+        hardware = std::make_unique<hw::LocalHardwareBackend>(hardwarePort, arm, o);
+      } else {
+        hw::DriverOptions o;
+        o.usbLatencyMs = usbLatencyMs;
+        hardware = std::make_unique<hw::DriverHardwareBackend>(hardwarePort, arm, o);
+      }
       std::cout << "labd: hardware '" << hardware->config().name << "' on " << hardwarePort << std::endl;
     }
     server::RunManager runs(database);

@@ -339,6 +339,7 @@ void ArmPlant::beginApproach(sim::CVecRef q0) {
                           " is outside its limits [" + std::to_string(j.min) + ", " + std::to_string(j.max) + "] rad");
   }
   acquireWait();
+  started_.store(false);
   faulted_.store(false);
   estop_.store(false);
   holdRequest_.store(false);
@@ -447,6 +448,7 @@ void ArmPlant::start() {
   t_ = 0;
   k_ = 0;
   phase_.store(holdActive_.load() ? ArmPhase::holding : ArmPhase::running);
+  started_.store(true);
   release();
 }
 
@@ -576,6 +578,7 @@ sim::PlantStepResult ArmPlant::step(sim::CVecRef command) noexcept {
     const char* c = cause_.load();
     return {sim::PlantStatus::fault, *c ? c : "hardware stopped"};
   }
+  if (!started_.load()) return faultResult("the arm did not reach its start position: the run did not start (see the events)");
   const double Ts = options_.controlPeriod;
   const double tStart = pacer_->now();
   lastStep_.store(tStart);

@@ -23,6 +23,7 @@ const char* const kCauses[] = {
     "the driver lost labd: hold, then torque off",
     "the hardware driver stopped answering: the run is stopped (the driver switches torque off)",
     "the plant was released",
+    "the arm did not reach its start position: the run did not start (see the events)",
 };
 constexpr int kCauseCount = static_cast<int>(sizeof kCauses / sizeof kCauses[0]);
 }  // namespace

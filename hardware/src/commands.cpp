@@ -49,18 +49,19 @@ int runEmulatorCommand(int argc, char** argv) {
     Args a(argc, argv,
            {"--link", "--baud", "--ids", "--model", "--return-delay", "--drop", "--bad-checksum", "--corrupt",
             "--garbage", "--seed", "--arm", "--payload", "--load-inertia", "--usb-latency-ms", "--silent",
-            "--stuck-torque"},
+            "--stuck-torque", "--q0"},
            {"--torque-on", "--factory", "--echo"});
     if (a.has("--help")) {
       std::cout << "labctl hw emulate --link PATH [--baud B] [--ids 1,2,3] [--model rx28|rx64] [--return-delay US]\n"
                    "                  [--factory] [--arm none|cool3] [--payload KG] [--load-inertia KGM2]\n"
-                   "                  [--echo] [--usb-latency-ms MS] [--silent IDS] [--stuck-torque IDS]\n"
+                   "                  [--echo] [--usb-latency-ms MS] [--silent IDS] [--stuck-torque IDS] [--q0 Q,Q,Q]\n"
                    "                  [--drop P] [--bad-checksum P] [--corrupt P] [--garbage P] [--seed N] [--torque-on]\n"
                    "Serves emulated RX servos on a pseudo-terminal; PATH becomes a symlink to it.\n"
                    "  --factory         factory-fresh servos: 57,143 bps and a 500 us return delay\n"
                    "  --echo            the adapter echoes every byte the host sends\n"
                    "  --usb-latency-ms  replies reach the host only after the adapter's latency timer (FTDI: 16)\n"
-                   "  --silent          servos that never answer;  --stuck-torque: servos that ignore torque off\n";
+                   "  --silent          servos that never answer;  --stuck-torque: servos that ignore torque off\n"
+                   "  --q0              where the joints are at power-up (rad), default 0\n";
       return 0;
     }
     if (!a.has("--link")) throw BadInput("--link PATH is required (where the pty symlink goes)");
@@ -86,6 +87,19 @@ int runEmulatorCommand(int argc, char** argv) {
     c.adapter.echo = a.has("--echo");
     c.adapter.usbLatency = a.number("--usb-latency-ms", 0, 0, 255) * 1e-3;
     c.torqueEnabled = a.has("--torque-on");
+    if (a.has("--q0")) {
+      const auto parts = split(a.get("--q0"), ',');
+      if (parts.size() != c.ids.size())
+        throw BadInput("--q0: give one angle (rad) per servo (" + std::to_string(c.ids.size()) + "), e.g. 0.5,-0.3,0");
+      c.q0 = sim::Vec::Zero(static_cast<int>(parts.size()));
+      for (std::size_t i = 0; i < parts.size(); ++i) {
+        char* end = nullptr;
+        const double v = std::strtod(parts[i].c_str(), &end);
+        if (end == parts[i].c_str() || *end || !(v >= units::minRad() && v <= units::maxRad()))
+          throw BadInput("--q0: '" + parts[i] + "' is not an angle in [-2.62, 2.61] rad");
+        c.q0[static_cast<int>(i)] = v;
+      }
+    }
     // Joint dynamics behind the servos: independent joints with a load
     // inertia (default), or a rigid-body arm model such as the COOL 3-DoF arm.
     const std::string arm = a.get("--arm", "none");

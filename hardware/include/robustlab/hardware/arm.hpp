@@ -267,6 +267,7 @@ class ArmPlant final : public sim::Plant {
   double t_ = 0, t0_ = 0, lastGoodRead_ = 0;
   long long k_ = 0;
   std::atomic<bool> busy_{false};
+  std::atomic<bool> started_{false};  // start() since the last beginApproach()
   std::atomic<bool> disabled_{true};  // torque switched off by us (stop, fault); cleared by start()
   std::atomic<bool> holdActive_{false};
   std::atomic<bool> estop_{false};
