@@ -61,7 +61,7 @@ export const api = {
     return call<SeriesResult>('GET', `/api/runs/${id}/series?${p}`);
   },
   hardware: () => call<HardwareStatus>('GET', '/api/hardware'),
-  estop: () => call<{ stopped: boolean; run: number | null }>('POST', '/api/hardware/estop'),
+  estop: () => call<{ stopped: boolean; run: number | null; by?: string; torque_off?: boolean }>('POST', '/api/hardware/estop'),
   compare: (ids: number[], maxPoints = 2000) => call<CompareResult>('GET', `/api/compare?ids=${ids.join(',')}&max_points=${maxPoints}`),
 };
 

@@ -1,9 +1,10 @@
 // The hardware strip under the top bar, shown while labd has an arm
-// (`labd --hardware`): the arm's state, its bus health (polled once a second
+// (`labd --hardware`): the arm's state and each servo's torque as read back,
+// the bus health, the latest safety events and warnings (polled once a second
 // from GET /api/hardware) and the emergency stop (POST /api/hardware/estop).
 import { api } from '../api';
 import { errorMessage } from '../lib/errors';
-import { armStateText, hardwarePresent, healthItems, type HardwareStatus } from '../lib/hardware';
+import { armStateText, eventText, hardwarePresent, healthItems, recentSafetyEvents, servoItems, stateWarns, type HardwareStatus } from '../lib/hardware';
 import { clear, h, toast } from './dom';
 
 export class HardwareBar {
@@ -12,6 +13,8 @@ export class HardwareBar {
   onPresence: (present: boolean) => void = () => {};
   private state = h('span', { class: 'hw-state', id: 'hw-state' });
   private health = h('span', { class: 'hw-health', id: 'hw-health', 'aria-label': 'Bus health' });
+  private servos = h('span', { class: 'hw-servos', id: 'hw-servos', 'aria-label': 'Servo torque, read back' });
+  private safety = h('span', { class: 'hw-events', id: 'hw-events', 'aria-label': 'Latest safety events', 'aria-live': 'polite' });
   private estopBtn = h(
     'button',
     { type: 'button', class: 'btn estop', id: 'estop', 'aria-keyshortcuts': 'Control+Shift+Space', title: 'Emergency stop: torque off on every servo and stop the run (Ctrl+Shift+Space)' },
@@ -20,7 +23,7 @@ export class HardwareBar {
   private timer: ReturnType<typeof setInterval> | null = null;
 
   constructor() {
-    this.el = h('section', { class: 'hwbar', id: 'hwbar', role: 'region', 'aria-label': 'Hardware', hidden: true }, h('span', { class: 'hw-title' }, 'Hardware'), this.state, this.health, h('span', { class: 'spacer' }), this.estopBtn);
+    this.el = h('section', { class: 'hwbar', id: 'hwbar', role: 'region', 'aria-label': 'Hardware', hidden: true }, h('span', { class: 'hw-title' }, 'Hardware'), this.state, this.servos, this.health, this.safety, h('span', { class: 'spacer' }), this.estopBtn);
     this.estopBtn.addEventListener('click', () => void this.estop());
     // A keyboard shortcut from anywhere on the page while the arm is present.
     document.addEventListener('keydown', (e) => {
@@ -48,6 +51,17 @@ export class HardwareBar {
     document.body.classList.toggle('has-hardware', present);
     if (present && s) {
       this.state.textContent = armStateText(s);
+      this.state.classList.toggle('warn', stateWarns(s));
+      const notes = [...(s.warnings ?? []), s.hint ?? '', s.disconnected?.error ?? '', s.error ?? ''].filter((t) => t);
+      this.state.title = notes.join('\n\n');
+      clear(
+        this.servos,
+        servoItems(s).map((i) => h('span', { class: `hw-item hw-torque-${i.torque}${i.warn ? ' warn' : ''}`, 'data-servo': String(i.id) }, i.text)),
+      );
+      clear(
+        this.safety,
+        recentSafetyEvents(s).map((e) => h('span', { class: 'hw-item hw-event', 'data-kind': e.kind }, eventText(e))),
+      );
       clear(
         this.health,
         healthItems(s).map((i) => h('span', { class: `hw-item${i.warn ? ' warn' : ''}`, 'data-key': i.key }, h('span', { class: 'muted' }, `${i.label} `), i.text)),
@@ -59,7 +73,9 @@ export class HardwareBar {
   private async estop(): Promise<void> {
     try {
       const r = await api.estop();
-      toast(r.run ? `Emergency stop: torque off, run #${r.run} stopped.` : 'Emergency stop: torque off.', 'ok');
+      const off = r.torque_off;
+      const torque = off === false ? 'torque off NOT confirmed — cut the servo power' : 'torque off';
+      toast(r.run ? `Emergency stop: ${torque}, run #${r.run} stopped.` : `Emergency stop: ${torque}.`, off === false ? 'error' : 'ok');
     } catch (e) {
       toast(errorMessage(e, 'Emergency stop'), 'error');
     }
