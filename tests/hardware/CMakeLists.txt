@@ -15,6 +15,7 @@ add_executable(test_hardware
   calibration_test.cpp
   backend_test.cpp
   truth_test.cpp
+  driver_test.cpp
   canopen_test.cpp
 )
 target_link_libraries(test_hardware PRIVATE robustlab_hardware GTest::gtest_main robustlab_warnings)
