@@ -371,7 +371,9 @@ void ArmPlant::beginApproach(sim::CVecRef q0) {
   const double dist = (approachTo_ - approachFrom_).cwiseAbs().maxCoeff();
   approachDuration_ = std::max(0.2, 1.875 * dist / config_.approachSpeed);
   approachStart_ = pacer_->now();
+  lastGoodRead_ = approachStart_;
   approachK_ = 0;
+  approaching_.store(true);
   phase_.store(ArmPhase::approaching);
   log(EventKind::approach_started, -1, dist, approachDuration_);
   release();
@@ -379,16 +381,31 @@ void ArmPlant::beginApproach(sim::CVecRef q0) {
 
 ApproachStatus ArmPlant::approachStep() noexcept {
   ApproachStatus st;
-  if (phase_.load() != ArmPhase::approaching) {
+  if (!approaching_.load()) {
     st.failed = true;
     return st;
   }
   const double Ta = options_.approachPeriod;
   acquireWait();
-  if (disabled_.load() || faulted_.load() || holdActive_.load() || torqueOffRequest_.load()) {
+  if (disabled_.load() || faulted_.load() || torqueOffRequest_.load()) {
     if (torqueOffRequest_.load()) torqueOffLocked();
+    approaching_.store(false);
     release();
     st.failed = true;
+    return st;
+  }
+  if (holdActive_.load() || holdRequest_.load()) {
+    // Holding (the last client left): the move waits where it is, its
+    // profile paused, until the client is back (resume) or the deadline
+    // switches torque off (then it fails above).
+    if (!holdActive_.load()) holdLocked();
+    release();
+    approachStart_ += Ta;
+    pacer_->sleepUntil(approachStart_ + static_cast<double>(approachK_) * Ta);
+    acquireWait();
+    if (readState()) lastGoodRead_ = pacer_->now();
+    release();
+    st.progress = std::clamp(static_cast<double>(approachK_) * Ta / approachDuration_, 0.0, 1.0);
     return st;
   }
   const double t = static_cast<double>(approachK_ + 1) * Ta;
@@ -418,12 +435,14 @@ ApproachStatus ArmPlant::approachStep() noexcept {
     log(severe ? EventKind::shutdown_overload : EventKind::communication_timeout, -1, severe, 0);
     torqueOffLocked();
     faulted_.store(true);
+    approaching_.store(false);
     st.failed = true;
   } else if (s >= 1.0 && st.distance <= config_.approachTolerance) {
     st.done = true;
     log(EventKind::approach_done, st.joint, st.distance, config_.approachTolerance, t);
   } else if (t > approachDuration_ + config_.approachTimeout) {
     st.failed = true;
+    approaching_.store(false);
     log(EventKind::approach_failed, st.joint, st.distance, config_.approachTolerance, t);
     holdLocked();
   }
@@ -447,6 +466,7 @@ void ArmPlant::start() {
   lastGoodRead_ = t0_;
   t_ = 0;
   k_ = 0;
+  approaching_.store(false);
   phase_.store(holdActive_.load() ? ArmPhase::holding : ArmPhase::running);
   started_.store(true);
   release();
@@ -749,7 +769,7 @@ void ArmPlant::serviceSafety() noexcept {
       while (!acquire()) std::this_thread::yield();
       holdRequest_.store(false);
       holdActive_.store(false);
-      if (phase_.load() == ArmPhase::holding) phase_.store(ArmPhase::running);
+      if (phase_.load() == ArmPhase::holding) phase_.store(approaching_.load() ? ArmPhase::approaching : ArmPhase::running);
       log(EventKind::resume, -1, 0, 0);
       release();
       return;

@@ -56,7 +56,15 @@ std::vector<JointCalibration> calibrate(Bus& bus, const ArmConfig& config, const
   auto readTick = [&](std::uint8_t id) {
     std::uint16_t p = 0;
     const Reply r = bus.read16(id, addr::present_position, p);
-    if (!r.ok()) fail("servo ID " + std::to_string(id) + " does not answer (" + toString(r.status) + ")");
+    if (!r.ok()) {
+      // Replies that come after their timeout are a USB latency the bus does not allow for.
+      const bool late = bus.stats().lateReplies > 0 || r.status == BusStatus::timeout;
+      fail("servo ID " + std::to_string(id) + " does not answer (" + toString(r.status) + ")" +
+           (late ? std::string(". If the adapter is a USB one (FTDI), its latency timer may be holding the replies: "
+                               "lower it to 1 ms (labctl hw scan prints the udev rule) or give the allowance, e.g. "
+                               "--usb-latency-ms 16")
+                 : std::string()));
+    }
     return static_cast<int>(p);
   };
   bus.write8(proto::kBroadcastId, addr::torque_enable, 0);
@@ -132,13 +140,15 @@ std::vector<JointCalibration> calibrate(Bus& bus, const ArmConfig& config, const
   }
   bus.write8(proto::kBroadcastId, addr::torque_enable, 0);
   for (const auto& j : config.joints) bus.write8(j.id, addr::torque_enable, 0);
-  // Replies that came after their timeout may have been taken for the answer
-  // to a later request: the samples' times would be wrong, and so the fit.
+  // Replies that come after their timeout: the bus quarantines the servo so
+  // that none is taken for the answer to a later request, but more than a
+  // stray one (2 %) means a latency the bus does not allow for, and samples
+  // whose times cannot be trusted: the fit is refused.
   const BusStats& after = bus.stats();
   const auto late = after.lateReplies - before.lateReplies;
   const auto timeouts = after.timeouts - before.timeouts;
   const auto transactions = after.transactions - before.transactions;
-  if (late > 0 || timeouts * 50 > transactions)
+  if (late * 50 > transactions || timeouts * 50 > transactions)
     throw HardwareError("calibration rejected: " + std::to_string(late) + " repl" + (late == 1 ? "y" : "ies") +
                         " arrived after their timeout and " + std::to_string(timeouts) + " of " +
                         std::to_string(transactions) +

@@ -3,6 +3,7 @@
 
 #include "robustlab/hardware/control_table.hpp"
 #include "robustlab/hardware/protocol.hpp"
+#include "robustlab/lab/numbers.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -50,23 +51,22 @@ struct Args {
     auto it = values.find(k);
     return it == values.end() ? d : it->second;
   }
+  // Through the shared number parser (lab/numbers.hpp): decimal only, the value echoed as typed.
   double number(const std::string& k, double d, double lo, double hi) const {
     if (!has(k)) return d;
-    const std::string s = get(k);
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0' || !(v >= lo && v <= hi))
-      throw BadInput(k + " " + s + ": expected a number in [" + fmt(lo) + ", " + fmt(hi) + "]");
-    return v;
+    try {
+      return lab::numparse::toDouble(get(k), k, lo, hi);
+    } catch (const lab::numparse::NumberError& e) {
+      throw BadInput(e.what());
+    }
   }
   int integer(const std::string& k, int d, int lo, int hi) const {
     if (!has(k)) return d;
-    const std::string s = get(k);
-    char* end = nullptr;
-    const long v = std::strtol(s.c_str(), &end, 10);
-    if (end == s.c_str() || *end != '\0' || v < lo || v > hi)
-      throw BadInput(k + " " + s + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return static_cast<int>(v);
+    try {
+      return static_cast<int>(lab::numparse::toInt(get(k), k, lo, hi));
+    } catch (const lab::numparse::NumberError& e) {
+      throw BadInput(e.what());
+    }
   }
   static std::string fmt(double v) {
     std::ostringstream o;
@@ -84,9 +84,9 @@ inline std::vector<std::string> split(const std::string& s, char sep) {
 }
 
 inline double parseBaud(const std::string& s, const std::string& option = "baud") {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0' || !units::baudValueFor(v))
+  const auto p = lab::numparse::parseDouble(s);
+  const double v = p.value;
+  if (!p || !units::baudValueFor(v))
     throw BadInput(option + " '" + s +
                    "' is not a Dynamixel rate (2,000,000 / (v + 1) within 3 %, e.g. 1000000, 500000, 115200, 57600)");
   return units::baudFromValue(*units::baudValueFor(v));
@@ -96,11 +96,9 @@ inline std::vector<std::uint8_t> parseIds(const std::string& s, const std::strin
   std::vector<std::uint8_t> ids;
   if (s.empty()) return ids;
   for (const auto& p : split(s, ',')) {
-    char* end = nullptr;
-    const long v = std::strtol(p.c_str(), &end, 10);
-    if (end == p.c_str() || *end != '\0' || v < 0 || v > proto::kMaxId)
-      throw BadInput(option + ": '" + p + "' is not a servo ID (0..253)");
-    ids.push_back(static_cast<std::uint8_t>(v));
+    const auto v = lab::numparse::parseInt(p, 0, proto::kMaxId);
+    if (!v) throw BadInput(option + ": '" + p + "' is not a servo ID (0..253)");
+    ids.push_back(static_cast<std::uint8_t>(v.value));
   }
   return ids;
 }

@@ -3,6 +3,8 @@
 #include "cli_args.hpp"
 #include "robustlab/hardware/driver.hpp"
 #include "robustlab/hardware/emulator.hpp"
+#include "robustlab/hardware/realtime.hpp"
+#include "robustlab/lab/numbers.hpp"
 
 #include <pthread.h>
 #include <sys/stat.h>
@@ -93,9 +95,9 @@ int runEmulatorCommand(int argc, char** argv) {
         throw BadInput("--q0: give one angle (rad) per servo (" + std::to_string(c.ids.size()) + "), e.g. 0.5,-0.3,0");
       c.q0 = sim::Vec::Zero(static_cast<int>(parts.size()));
       for (std::size_t i = 0; i < parts.size(); ++i) {
-        char* end = nullptr;
-        const double v = std::strtod(parts[i].c_str(), &end);
-        if (end == parts[i].c_str() || *end || !(v >= units::minRad() && v <= units::maxRad()))
+        const auto p = lab::numparse::parseDouble(parts[i]);
+        const double v = p.value;
+        if (!p || !(v >= units::minRad() && v <= units::maxRad()))
           throw BadInput("--q0: '" + parts[i] + "' is not an angle in [-2.62, 2.61] rad");
         c.q0[static_cast<int>(i)] = v;
       }
@@ -124,6 +126,10 @@ int runEmulatorCommand(int argc, char** argv) {
     sigaddset(&set, SIGTERM);
     sigaddset(&set, SIGHUP);
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    // Real servos answer within their return delay whatever the host does:
+    // the emulator's thread asks for real-time priority (above the driver's).
+    const std::string rt = requestRealtime(kDriverPriority + 5);
+    if (!rt.empty()) std::fprintf(stderr, "labctl hw emulate: %s\n", rt.c_str());
     PtyEmulator emu(c, a.get("--link"));
     emu.start();
     const double baud = units::baudFromValue(c.factory ? 34 : c.baudValue);

@@ -5,6 +5,7 @@
 #include "robustlab/hardware/driver.hpp"
 #include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/hardware/port_lock.hpp"
+#include "robustlab/hardware/realtime.hpp"
 
 #include <poll.h>
 #include <sys/eventfd.h>
@@ -238,6 +239,8 @@ int runDriverProcess(int controlFd, int leaseFd) {
   for (int s : {SIGTERM, SIGINT, SIGHUP, SIGQUIT}) sigaddset(&set, s);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   const int sigfd = signalfd(-1, &set, SFD_CLOEXEC);
+  // The bus thread and the supervisor: real-time priority when allowed.
+  if (const std::string rt = requestRealtime(kDriverPriority); !rt.empty()) std::cerr << "hw-driver: " << rt << std::endl;
   Driver d;
   d.control = controlFd;
   d.lease = leaseFd;

@@ -72,11 +72,11 @@ int runScanCommand(int argc, char** argv) {
     if (a.has("--ids")) {
       const auto r = split(a.get("--ids"), '-');
       if (r.size() != 2) throw BadInput("--ids: expected FIRST-LAST, e.g. 0-20");
-      char* e1 = nullptr;
-      char* e2 = nullptr;
-      first = static_cast<int>(std::strtol(r[0].c_str(), &e1, 10));
-      last = static_cast<int>(std::strtol(r[1].c_str(), &e2, 10));
-      if (r[0].empty() || r[1].empty() || *e1 || *e2 || first < 0 || last > proto::kMaxId || first > last)
+      const auto f = lab::numparse::parseInt(r[0], 0, proto::kMaxId), l = lab::numparse::parseInt(r[1], 0, proto::kMaxId);
+      if (!f || !l) throw BadInput("--ids '" + a.get("--ids") + "': FIRST and LAST must be whole numbers in 0..253");
+      first = static_cast<int>(f.value);
+      last = static_cast<int>(l.value);
+      if (first > last)
         throw BadInput("--ids: FIRST-LAST must satisfy 0 <= FIRST <= LAST <= 253");
     }
     const double timeoutMs = a.number("--timeout-ms", 3, 0.1, 1000);

@@ -4,11 +4,13 @@
 #include "handlers.hpp"
 
 #include "robustlab/hardware/backend.hpp"
+#include "robustlab/hardware/realtime.hpp"
 
 #include "robustlab/lab/output.hpp"
 
 #include <charconv>
 #include <iostream>
+#include <mutex>
 
 namespace rl::server {
 
@@ -82,6 +84,11 @@ RunHooks hardwareHooks(ApiServices& svc, const lab::Experiment& experiment) {
   // stop cancels it). If it does not get there the plant is not started and
   // the run's first step fails with the cause; the events say which joint.
   hooks.prepare = [lease, q0](const std::function<bool()>& cancelled, const std::function<void(const char*)>& phase) {
+    // This thread steps the arm from here on: real-time priority when allowed.
+    if (const std::string rt = hw::requestRealtime(hw::kRunThreadPriority); !rt.empty()) {
+      static std::once_flag warned;
+      std::call_once(warned, [&] { std::cerr << "labd: hardware runs get " << rt << "\n"; });
+    }
     phase("moving_to_start");
     try {
       lease->plant->beginApproach(q0);

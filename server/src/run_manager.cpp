@@ -257,7 +257,9 @@ void RunManager::finalize(LiveRun& r, const RunConclusion& c) {
   f.cause = run.end().cause;
   f.rows = static_cast<long long>(run.recorder().published());
   f.events = doc.at("events");
+  // One entry per joint, then (task-space runs) per axis; each names its space and units.
   f.metrics = doc.at("joints");
+  for (const auto& axis : doc.value("axes", json::array())) f.metrics.push_back(axis);
   f.hardware = c.hardware;
   // What the loop cannot know: a degraded hardware run, an emergency stop and who pressed it.
   const std::string by = r.estoppedBy();

@@ -15,6 +15,8 @@ add_executable(test_hardware
   calibration_test.cpp
   backend_test.cpp
   truth_test.cpp
+  supervision_test.cpp
+  adapter_test.cpp
   driver_test.cpp
   canopen_test.cpp
 )

@@ -1,53 +1,16 @@
 // The arm backend (Plant over the bus) against the emulator on the
 // loopback wire with a virtual clock, the arm config, and the safety
 // supervisor with an injected clock.
-#include "robustlab/hardware/arm.hpp"
-#include "robustlab/hardware/emulator.hpp"
+#include "arm_rig.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 using namespace rl::hw;
+using namespace arm_rig;
 using rl::sim::Vec;
 
-namespace {
-class VirtualPacer final : public Pacer {
- public:
-  explicit VirtualPacer(LoopbackTransport& w) : w_(w) {}
-  double now() noexcept override { return w_.seconds(); }
-  void sleepUntil(double t) noexcept override { w_.wait(t - w_.seconds()); }
-
- private:
-  LoopbackTransport& w_;
-};
-
-struct ArmRig {
-  explicit ArmRig(EmulatorConfig c = {}, ArmConfig a = ArmConfig::coolArm(),
-                  ArmPlantOptions o = {})
-      : emu(std::move(c)), wire(emu, 1'000'000), bus(wire), pacer(wire),
-        arm(bus, std::move(a), o, &pacer) {}
-  ServoBusEmulator emu;
-  LoopbackTransport wire;
-  Bus bus;
-  VirtualPacer pacer;
-  ArmPlant arm;
-  bool torqueOn(std::uint8_t id) const { return emu.reg8(id, addr::torque_enable) != 0; }
-};
-
-ArmPlantOptions positionMode(double Ts = 0.01) {
-  ArmPlantOptions o;
-  o.command = rl::sim::CommandKind::position;
-  o.controlPeriod = Ts;
-  return o;
-}
-
-int countEvents(const ArmPlant& a, EventKind k) {
-  int n = 0;
-  for (const auto& e : a.events()) n += e.kind == k;
-  return n;
-}
-}  // namespace
 
 TEST(ArmConfig, ShippedDefaultIsTheCoolArm) {
   const auto c = ArmConfig::load(defaultArmConfigPath());

@@ -7,11 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 using namespace labd_test;
 
 namespace {
 
-const char* kHwScenario = "ch5-cool-absmc-5ms";
+// The thesis's 48 ms period: these tests are about state and safety, and a
+// shared, loaded machine must not turn them into timing tests (the 5 ms
+// preset runs in test_labd_hardware_tracking.cpp).
+const char* kHwScenario = "ch5-cool-absmc";
 
 json hardwareRun(double duration) {
   return {{"scenario", kHwScenario}, {"controller", "servo_direct"}, {"duration", duration}, {"backend", "hardware"}};
@@ -78,23 +83,26 @@ TEST(LabdHardware, StatusRunStoredAndOneOwnerAtATime) {
                                             {"duration", 0.5}, {"mode", "fast"}});
   EXPECT_EQ(sim.status, 201) << sim.body;
 
-  {
-    WsClient ws(port, "/ws/runs/" + std::to_string(id));
-    const json header = ws.next();
-    ASSERT_TRUE(header.is_object() && header.contains("run")) << header.dump();
-    EXPECT_EQ(header.value("type", ""), "header");
-    EXPECT_EQ(header.at("run").value("backend", ""), "hardware");
-  }
+  // A client watches the whole run (one that leaves makes the arm hold: LastClientGoneHoldsTheArm).
+  WsClient ws(port, "/ws/runs/" + std::to_string(id));
+  const json header = ws.next();
+  ASSERT_TRUE(header.is_object() && header.contains("run")) << header.dump();
+  EXPECT_EQ(header.value("type", ""), "header");
+  EXPECT_EQ(header.at("run").value("backend", ""), "hardware");
+  std::string streamed;
+  for (const json& f : ws.all())
+    if (f.value("type", "") == "status") streamed = f.value("status", "");
 
   const json end = waitEnded(port, id, 30);
+  EXPECT_EQ(streamed, end.value("status", "")) << "the stream's status frame";
   EXPECT_EQ(end.value("status", ""), "completed") << end.dump();
   EXPECT_EQ(end.value("backend", ""), "hardware");
-  EXPECT_GT(end.value("samples", 0LL), 100) << end.dump();
+  EXPECT_GT(end.value("samples", 0LL), 25) << end.dump();  // 1.5 s at 48 ms
   // The lease is given back when the run ends, torque off read back.
   const json after = waitReleased(port);
   EXPECT_TRUE(after["owner"].is_null());
   EXPECT_TRUE(eventually([&] { return get(port, "/api/hardware").j().value("torque_off", false); }));
-  EXPECT_GT(after["health"].value("cycles", 0LL), 100) << after.dump();
+  EXPECT_GT(after["health"].value("cycles", 0LL), 25) << after.dump();
 
   // Stored with its backend, samples and hardware statistics, listed with it.
   const json stored = storedRun(port, id);
@@ -102,7 +110,7 @@ TEST(LabdHardware, StatusRunStoredAndOneOwnerAtATime) {
   EXPECT_EQ(stored.value("backend", ""), "hardware");
   ASSERT_TRUE(stored["hardware"].is_object()) << stored.dump().substr(0, 500);
   EXPECT_EQ(stored["hardware"]["joints"].size(), 3u);
-  EXPECT_GT(stored["hardware"].value("steps", 0LL), 100);
+  EXPECT_GT(stored["hardware"].value("steps", 0LL), 25);
   const json series = get(port, "/api/runs/" + std::to_string(id) + "/series?channels=t&max_points=100000").j();
   ASSERT_TRUE(series.contains("data")) << series.dump().substr(0, 300);
   EXPECT_EQ(static_cast<long long>(series["data"][0].size()), stored.value("samples", 0LL));
@@ -221,7 +229,8 @@ TEST(LabdHardware, RunsStartWithAMoveToTheStartPosition) {
   ASSERT_TRUE(eventually([&] {
     return get(port, "/api/runs/" + std::to_string(id)).j().value("phase", "") == "moving_to_start";
   }, 5));
-  EXPECT_EQ(get(port, "/api/hardware").j().value("state", ""), "moving_to_start");
+  EXPECT_TRUE(eventually([&] { return get(port, "/api/hardware").j().value("state", "") == "moving_to_start"; }, 5))
+      << get(port, "/api/hardware").body;
   ASSERT_EQ(post(port, "/api/runs/" + std::to_string(id) + "/stop", json::object()).status, 200);
   json end = waitEnded(port, id, 30);
   EXPECT_EQ(end.value("status", ""), "stopped") << end.dump();
@@ -319,4 +328,31 @@ TEST(LabdHardware, WithoutHardwareFlagHardwareRunsAreRefused) {
   EXPECT_EQ(waitEnded(port, sim.j().value("id", 0LL), 30).value("backend", ""), "sim");
   labd.kill9();
   std::filesystem::remove_all(dir);
+}
+
+// Issue 10.4: labd dies by a signal during a run (SIGKILL, SIGSEGV, SIGABRT):
+// its driver process sees the connection drop, holds, then switches torque
+// off — read back over the port once the driver has let it go.
+TEST(LabdHardware, KilledLabdLeavesTheArmTorqueOff) {
+  for (const int sig : {SIGKILL, SIGSEGV, SIGABRT}) {
+    SCOPED_TRACE(strsignal(sig));
+    const auto dir = freshDir("killed");
+    Emulator emu(dir / "arm");
+    {
+      Labd labd(dir / "hw.db", {"--hardware", emu.link().string()});
+      const auto port = labd.port();
+      const long long id = startHardwareRun(port, hardwareRun(30));
+      ASSERT_TRUE(eventually([&] { return get(port, "/api/runs/" + std::to_string(id)).j().value("phase", "") == "running"; }));
+      ASSERT_FALSE(get(port, "/api/hardware").j().value("torque_off", true));  // the run holds torque on
+      ::kill(labd.pid(), sig);
+      labd.kill9();  // reaps it (it is already dead)
+    }
+    std::optional<std::array<rl::hw::TorqueState, 3>> st;
+    EXPECT_TRUE(eventually([&] {
+      st = readTorqueBack(emu.link());
+      return st && (*st)[0] == rl::hw::TorqueState::off && (*st)[1] == rl::hw::TorqueState::off &&
+             (*st)[2] == rl::hw::TorqueState::off;
+    }, 10)) << "torque not confirmed off after labd died";
+    std::filesystem::remove_all(dir);
+  }
 }

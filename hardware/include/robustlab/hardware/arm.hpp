@@ -268,6 +268,7 @@ class ArmPlant final : public sim::Plant {
   long long k_ = 0;
   std::atomic<bool> busy_{false};
   std::atomic<bool> started_{false};  // start() since the last beginApproach()
+  std::atomic<bool> approaching_{false};  // between beginApproach() and start() (or the approach's failure)
   std::atomic<bool> disabled_{true};  // torque switched off by us (stop, fault); cleared by start()
   std::atomic<bool> holdActive_{false};
   std::atomic<bool> estop_{false};
