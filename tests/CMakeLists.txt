@@ -52,6 +52,7 @@ if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json)
 endif()
 add_subdirectory(server)
 add_subdirectory(studies)
+add_subdirectory(exercises)
 
 # docs/reproduction's generated tables against what `labctl compare --markdown` prints now
 # (issue 17 #7). All presets: about 30 s on the 2-core machine.

@@ -1,6 +1,7 @@
 #include "robustlab/db/migrations.hpp"
 
 #include "robustlab/db/database.hpp"
+#include "robustlab/db/series.hpp"
 #include "robustlab/db/sqlite.hpp"
 
 #include <algorithm>
@@ -126,10 +127,55 @@ CREATE TABLE run_notes (
   updated_at TEXT NOT NULL
 );
 )sql"},
+    // Series chunks compressed (db/series.hpp): converts the raw float64 chunks of older runs.
+    Migration{"0005-series-compressed", "", convertRawSeries},
+    // A metric row says which space it belongs to (joint or task) and its units, so that a stored
+    // run reads back exactly as it ended (task-space axes stay axes; '' = not recorded: older runs).
+    Migration{"0006-metric-units", R"sql(
+ALTER TABLE metrics ADD COLUMN space TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN unit TEXT NOT NULL DEFAULT '';
+ALTER TABLE metrics ADD COLUMN effort_unit TEXT NOT NULL DEFAULT '';
+)sql"},
+    // Teaching-lab exercises: attempts (runs started for a task) and
+    // submissions with their grades (db/src/exercises.cpp).
+    Migration{"0011-exercises", R"sql(
+CREATE TABLE exercise_attempts (
+  run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  exercise_hash TEXT NOT NULL,
+  created_at TEXT NOT NULL
+);
+CREATE INDEX exercise_attempts_by_task ON exercise_attempts(exercise, task);
+CREATE TABLE exercise_submissions (
+  id INTEGER PRIMARY KEY,
+  exercise TEXT NOT NULL,
+  task TEXT NOT NULL,
+  user_id INTEGER NOT NULL DEFAULT 0,
+  student TEXT NOT NULL,
+  class TEXT NOT NULL DEFAULT '',
+  run_id INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  answers TEXT NOT NULL DEFAULT '{}',
+  submitted_at TEXT NOT NULL,
+  late INTEGER NOT NULL DEFAULT 0,
+  exercise_hash TEXT NOT NULL,
+  grade TEXT NOT NULL,
+  points REAL NOT NULL,
+  max_points REAL NOT NULL,
+  passed INTEGER NOT NULL,
+  pending INTEGER NOT NULL,
+  override_points REAL,
+  override_comment TEXT NOT NULL DEFAULT '',
+  override_by TEXT NOT NULL DEFAULT '',
+  override_at TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX exercise_submissions_by_student ON exercise_submissions(exercise, task, user_id, student);
+CREATE INDEX exercise_submissions_by_class ON exercise_submissions(class);
+)sql"},
     // Events with a kind (gain / plant / safety; older rows are gain changes)
     // and the details of plant and safety events; a hardware run's
     // saturation and overrun statistics.
-    Migration{"0005-run-events-kind-and-hardware", R"sql(
+    Migration{"0012-run-events-kind-and-hardware", R"sql(
 ALTER TABLE events ADD COLUMN kind TEXT NOT NULL DEFAULT 'gain';
 ALTER TABLE events ADD COLUMN data TEXT NOT NULL DEFAULT '{}';
 ALTER TABLE runs ADD COLUMN hardware TEXT NOT NULL DEFAULT 'null';

@@ -18,7 +18,8 @@ using R = Resource;
 
 const std::array kRoutes = {
     // Catalogue
-    Route{"GET", "/api/health", A::public_, R::none, getHealth, "status, version and the number of active runs"},
+    Route{"GET", "/api/health", A::public_, R::none, getHealth,
+          "status, version, active runs, free disk and the database's state", Exec::io},
     Route{"GET", "/api/scenarios", A::catalogue, R::none, getScenarios, "the scenario presets"},
     Route{"GET", "/api/controllers", A::catalogue, R::none, getControllers, "controllers, parameter schemas, signals"},
     Route{"POST", "/api/conditions", A::catalogue, R::none, postConditions,
@@ -31,6 +32,8 @@ const std::array kRoutes = {
     Route{"DELETE", "/api/runs/{id}", A::delete_run, R::run, deleteRun, "delete a run (a running run is stopped first)"},
     Route{"PATCH", "/api/runs/{id}/params", A::control_run, R::run, patchRunParams, "change gains while the run runs"},
     Route{"POST", "/api/runs/{id}/stop", A::control_run, R::run, postRunStop, "stop a run"},
+    Route{"POST", "/api/runs/{id}/store", A::control_run, R::run, postRunStore,
+          "store again a run whose storing failed (disk full); its samples wait in memory"},
     Route{"POST", "/api/runs/{id}/conditions", A::read_run, R::run, postRunConditions,
           "stability conditions over the run's current gains"},
     Route{"GET", "/api/runs/{id}/series", A::read_run, R::run, getRunSeries, "samples, by channel and time window"},
@@ -49,6 +52,27 @@ const std::array kRoutes = {
     Route{"GET", "/api/hardware", A::read_hardware, R::none, getHardware, "the arm: owner, torque, bus health, events"},
     Route{"POST", "/api/hardware/estop", A::estop, R::none, postHardwareEstop,
           "emergency stop: torque off on every servo, the owning run stopped"},
+    // Exercises (handlers_exercises.cpp; docs/exercises.md)
+    Route{"GET", "/api/exercises", A::catalogue, R::none, getExercises, "the exercises: title, preset, tasks, points"},
+    Route{"GET", "/api/exercises/{id}", A::catalogue, R::none, getExercise,
+          "an exercise: instructions, what the student may set, tasks, criteria, questions, the asker's standing"},
+    Route{"POST", "/api/exercises/{id}/tasks/{task}/runs", A::start_run, R::none, postExerciseRun,
+          "start an attempt at a task (the exercise's locks, ranges, duration and plant change)"},
+    Route{"POST", "/api/exercises/{id}/tasks/{task}/submissions", A::start_run, R::none, postSubmission,
+          "submit a run and answers for a task: the grade, per criterion and question"},
+    Route{"GET", "/api/exercises/{id}/submissions", A::read_run, R::none, listExerciseSubmissions,
+          "submissions of an exercise (students: their own)"},
+    Route{"POST", "/api/exercises/{id}/regrade", A::manage_users, R::none, postRegrade,
+          "regrade the submissions made before the exercise changed (?all=1: every one)"},
+    Route{"GET", "/api/exercises/{id}/preview", A::manage_users, R::none, getExercisePreview,
+          "run every task's reference solution and wrong answer and grade them"},
+    Route{"GET", "/api/submissions/{id}", A::read_run, R::none, getSubmission, "a submission and its grade"},
+    Route{"PATCH", "/api/submissions/{id}", A::manage_users, R::none, patchSubmission,
+          "override a submission's points with a comment (null points: remove the override)"},
+    Route{"GET", "/api/classes/{class}/grades", A::manage_users, R::none, getClassGrades,
+          "the class's grade table: students × tasks (class \"-\": every submission)"},
+    Route{"GET", "/api/classes/{class}/grades.csv", A::manage_users, R::none, getClassGradesCsv,
+          "the class's grade table as CSV for a gradebook"},
     // The dashboard (anything outside /api/ and /ws/)
     Route{"GET", "/{*path}", A::public_, R::none, getStaticFile, "the dashboard's files"},
 };

@@ -124,6 +124,9 @@ class Run {
   bool step() noexcept;
   // Steps until the end (fast mode).
   const RunEnd& runToEnd() noexcept;
+  // Allocates the recorder's next chunk when the loop nears the end of the
+  // current one; for the thread that paces step(), between steps.
+  void reserveAhead() noexcept { recorder_.reserveAhead(); }
 
   // Thread-safe controls.
   void requestStop() noexcept { stopRequested_.store(true, std::memory_order_release); }
@@ -181,6 +184,7 @@ class Run {
   std::mutex pendingMutex_;
   std::array<Pending, 64> pending_{};
   std::size_t pendingCount_ = 0;
+  std::atomic<bool> hasPending_{false};  // set with the mutex held; read without it
 
   std::vector<ParamEvent> events_;  // preallocated
   std::atomic<std::size_t> eventsPublished_{0};

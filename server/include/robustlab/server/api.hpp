@@ -7,6 +7,7 @@
 #include "robustlab/db/database.hpp"
 #include "robustlab/lab/scenario.hpp"
 #include "robustlab/server/http_types.hpp"
+#include "robustlab/server/request_policy.hpp"
 #include "robustlab/server/routes.hpp"
 #include "robustlab/server/run_manager.hpp"
 
@@ -19,6 +20,9 @@
 namespace rl::hw {
 class HardwareBackend;
 }
+namespace rl::server {
+class ExerciseService;
+}
 
 namespace rl::server {
 
@@ -29,6 +33,7 @@ struct ApiServices {
   db::Database& db;
   std::filesystem::path webDir;
   hw::HardwareBackend* hw;  // the arm of `labd --hardware`; null: simulation only
+  ExerciseService* exercises = nullptr;  // `labd --exercises` (exercise_service.hpp); null: none
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
@@ -43,11 +48,18 @@ class Api {
 
   Response handle(const Request& request) noexcept;
 
+  // Whether the request's route answers on the I/O thread (Exec::io).
+  bool answersInline(const Request& request) const;
+
   // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
   std::optional<long long> streamTarget(const std::string& target);
 
   // Replaces the guard (default: everything allowed, the single-user mode).
   void setGuard(Guard guard) { guard_ = std::move(guard); }
+  // The cross-site checks run on every request before routing (request_policy.hpp);
+  // the transport sets them once it listens.
+  void setPolicy(RequestPolicy policy) { policy_ = std::move(policy); }
+  const RequestPolicy& policy() const { return policy_; }
   ApiServices& services() { return s_; }
 
  private:
@@ -55,6 +67,7 @@ class Api {
 
   ApiServices s_;
   Guard guard_;
+  RequestPolicy policy_;
 };
 
 Response errorResponse(int status, const std::string& code, const std::string& detail,
