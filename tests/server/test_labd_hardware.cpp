@@ -343,7 +343,8 @@ TEST(LabdHardware, KilledLabdLeavesTheArmTorqueOff) {
       const auto port = labd.port();
       const long long id = startHardwareRun(port, hardwareRun(30));
       ASSERT_TRUE(eventually([&] { return get(port, "/api/runs/" + std::to_string(id)).j().value("phase", "") == "running"; }));
-      ASSERT_FALSE(get(port, "/api/hardware").j().value("torque_off", true));  // the run holds torque on
+      // The run holds torque on (read back by the driver within a few cycles).
+      ASSERT_TRUE(eventually([&] { return !get(port, "/api/hardware").j().value("torque_off", true); }, 5));
       ::kill(labd.pid(), sig);
       labd.kill9();  // reaps it (it is already dead)
     }

@@ -41,9 +41,7 @@ json runTo(unsigned short port, const json& body, double seconds) {
 
 }  // namespace
 
-// DISABLED_ until it has passed on the CI machine (written at the end of a
-// session, not yet run there): run it with --gtest_also_run_disabled_tests.
-TEST(LabdHardwareTracking, DISABLED_Chapter5PresetsTrackAsInSimulation) {
+TEST(LabdHardwareTracking, Chapter5PresetsTrackAsInSimulation) {
   const auto dir = freshDir("track");
   Emulator emu(dir / "arm");
   Labd labd(dir / "hw.db", {"--hardware", emu.link().string()});
@@ -90,9 +88,7 @@ TEST(LabdHardwareTracking, DISABLED_Chapter5PresetsTrackAsInSimulation) {
 // Before: runs whose commands were refused or saturated all along ended
 // `completed` with metrics. A payload the servos cannot hold up (their
 // 3.6 N·m) saturates the torque most of the run: `degraded`, with the share.
-// DISABLED_ for the same reason (the payload that saturates without
-// tripping the position supervision is still to be confirmed).
-TEST(LabdHardwareTracking, DISABLED_APayloadThatForcesSaturationEndsDegraded) {
+TEST(LabdHardwareTracking, APayloadThatForcesSaturationEndsDegraded) {
   const auto dir = freshDir("degraded");
   Emulator emu(dir / "arm", {"--payload", "1.5"});
   Labd labd(dir / "hw.db", {"--hardware", emu.link().string()});
