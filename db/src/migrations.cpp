@@ -194,6 +194,14 @@ UPDATE metrics SET space_index = CASE WHEN space = 'task'
 )sql"},
     // Per-axis (task-space) metrics of study runs (db/src/studies.cpp).
     Migration{"0014-study-axis-metrics", "ALTER TABLE study_runs ADD COLUMN axis_metrics TEXT NOT NULL DEFAULT '{}';"},
+    // Events with a kind (gain / plant / safety; older rows are gain changes)
+    // and the details of plant and safety events; a hardware run's
+    // saturation and overrun statistics.
+    Migration{"0015-run-events-kind-and-hardware", R"sql(
+ALTER TABLE events ADD COLUMN kind TEXT NOT NULL DEFAULT 'gain';
+ALTER TABLE events ADD COLUMN data TEXT NOT NULL DEFAULT '{}';
+ALTER TABLE runs ADD COLUMN hardware TEXT NOT NULL DEFAULT 'null';
+)sql"},
 };
 
 // Databases from before named migrations counted them in PRAGMA user_version.

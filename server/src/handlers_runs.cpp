@@ -103,8 +103,10 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
 
 Response listRuns(ApiServices& svc, RouteContext& ctx) {
   db::RunFilter f;
-  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted",
-                                             "interrupted"};
+  // Every status a run can end with (lab::runStatusNames(): degraded, estopped…), and a run
+  // that a labd crash interrupted.
+  std::vector<std::string> statuses = lab::runStatusNames();
+  if (std::find(statuses.begin(), statuses.end(), "interrupted") == statuses.end()) statuses.push_back("interrupted");
   if (auto it = ctx.query.find("scenario"); it != ctx.query.end()) f.scenario = it->second;
   if (auto it = ctx.query.find("controller"); it != ctx.query.end()) f.controller = it->second;
   if (auto it = ctx.query.find("status"); it != ctx.query.end() && !it->second.empty()) {
@@ -136,7 +138,8 @@ Response getRun(ApiServices& svc, RouteContext& ctx) {
   j["stored"] = d.live ? d.live->stored() : true;
   j["params_now"] = d.live ? d.live->currentParams() : [&] {
     json p = d.record.params;
-    for (const auto& e : d.record.events) p[e.at("name").get<std::string>()] = e.at("new");
+    for (const auto& e : d.record.events)
+      if (e.value("kind", "gain") == "gain") p[e.at("name").get<std::string>()] = e.at("new");
     return p;
   }();
   return jsonResponse(200, j);
