@@ -20,6 +20,7 @@ add_custom_target(robustlab_build_info
 add_library(robustlab_server
   src/frames.cpp
   src/run_manager.cpp
+  src/run_stream.cpp
   src/permissions.cpp
   src/access.cpp
   src/arm_schedule.cpp
@@ -39,6 +40,8 @@ add_library(robustlab_server
   src/camera.cpp
   src/handlers_exercises.cpp
   src/request_policy.cpp
+  src/handlers_studies.cpp
+  src/study_manager.cpp
   src/api.cpp
   src/tls.cpp
   src/worker_pool.cpp
@@ -64,7 +67,7 @@ add_library(robustlab_server
 add_library(robustlab::server ALIAS robustlab_server)
 add_dependencies(robustlab_server robustlab_build_info)
 target_include_directories(robustlab_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(robustlab_server PUBLIC robustlab_exercises robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
+target_link_libraries(robustlab_server PUBLIC robustlab_exercises robustlab_studies robustlab_hardware robustlab_db robustlab_lab robustlab_controllers robustlab_sim
                       Boost::system OpenSSL::SSL OpenSSL::Crypto Threads::Threads PRIVATE PkgConfig::MATIO robustlab_warnings)
 
 add_executable(labd labd.cpp)

@@ -3,7 +3,7 @@
 //
 //   labd [--port 8080] [--db data/robustlab.db] [--web DIR] [--bind 127.0.0.1]
 //        [--allow-origin ORIGIN]... [--scenarios DIR] [--threads N]
-//        [--hardware PORT [--arm-config FILE] [--hardware-limits FILE]]
+//        [--hardware PORT [--arm-config FILE] [--usb-latency-ms MS] [--hardware-limits FILE]]
 //        [--tls-cert FILE --tls-key FILE] [--camera URL]
 //        [--init-admin NAME] [--session-hours 12] [--session-idle-minutes 120] [--secure-cookies]
 //
@@ -15,14 +15,17 @@
 //
 // --hardware: the serial port of the arm (a USB2Dynamixel's /dev/ttyUSB0, or
 // the link of `labctl hw emulate`); runs with "backend": "hardware" lease it.
+// The bus is driven by a separate driver process (`labd hw-driver`) that
+// switches torque off when labd dies by any signal (docs/hardware.md).
 //
 // --port 0 picks a free port; the chosen URL is printed on start:
 //   RobustLab listening on http://127.0.0.1:8080/
 // SIGINT / SIGTERM: running runs are stopped and stored, then labd exits 0.
 #include "robustlab/db/database.hpp"
 #include "robustlab/db/instance_lock.hpp"
-#include "robustlab/hardware/backend.hpp"
 #include "robustlab/db/accounts.hpp"
+#include "robustlab/hardware/driver.hpp"
+#include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/server/access.hpp"
 #include "robustlab/server/api.hpp"
 #include "robustlab/server/arm_schedule.hpp"
@@ -35,6 +38,8 @@
 
 #include <CLI/CLI.hpp>
 #include <boost/asio/ip/address.hpp>
+
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -57,6 +62,9 @@ bool isLoopback(const std::string& bind) {
 
 int main(int argc, char** argv) {
   using namespace rl;
+  // `labd hw-driver`: the hardware driver process labd starts for --hardware
+  // (hardware/include/robustlab/hardware/driver.hpp), on fds 3 and 4.
+  if (argc >= 2 && std::string(argv[1]) == "hw-driver") return hw::runDriverProcess(3, 4);
   CLI::App app{"labd — RobustLab lab server: dashboard, JSON API and WebSocket run streams"};
   server::ServerOptions opt;
   std::string dbPath = "data/robustlab.db";
@@ -110,6 +118,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--secure-cookies", access.secureCookies,
                "mark the session cookie Secure over plain HTTP too (behind a reverse proxy that serves HTTPS)");
+  double usbLatencyMs = -1;
+  app.add_option("--usb-latency-ms", usbLatencyMs,
+                 "USB latency allowance of the serial adapter (ms; default: its latency timer from sysfs)")
+      ->check(CLI::Range(0.0, 255.0));
+  bool inProcess = false;
+  app.add_flag("--hardware-in-process", inProcess,
+               "drive the bus inside labd instead of a separate driver process (debugging only: a labd crash "
+               "then leaves the arm's torque on)");
   unsigned long memoryBudgetMiB = 1024, minFreeDiskMiB = 256;
   app.add_option("--memory-budget", memoryBudgetMiB,
                  "MiB of samples labd holds in memory at once (live runs, replays); past it: 503")
@@ -177,7 +193,17 @@ int main(int argc, char** argv) {
     // The arm outlives the run manager: its runs hold leases on it.
     std::unique_ptr<hw::HardwareBackend> hardware;
     if (!hardwarePort.empty()) {
-      hardware = std::make_unique<hw::HardwareBackend>(hardwarePort, hw::ArmConfig::load(armConfig));
+      const hw::ArmConfig arm = hw::ArmConfig::load(armConfig);
+      if (inProcess) {
+        hw::LocalBackendOptions o;
+        o.usbLatencyMs = usbLatencyMs;
+        o.serial.owner = "labd (pid " + std::to_string(getpid()) + ")";
+        hardware = std::make_unique<hw::LocalHardwareBackend>(hardwarePort, arm, o);
+      } else {
+        hw::DriverOptions o;
+        o.usbLatencyMs = usbLatencyMs;
+        hardware = std::make_unique<hw::DriverHardwareBackend>(hardwarePort, arm, o);
+      }
       std::cout << "labd: hardware '" << hardware->config().name << "' on " << hardwarePort << std::endl;
     }
     server::Limits limits;

@@ -192,9 +192,19 @@ UPDATE metrics SET space = 'joint', unit = CASE WHEN joint_name = 'y' THEN 'm' E
 UPDATE metrics SET space_index = CASE WHEN space = 'task'
   THEN joint - (SELECT json_array_length(r.joints) FROM runs r WHERE r.id = metrics.run_id) ELSE joint END;
 )sql"},
+    // Per-axis (task-space) metrics of study runs (db/src/studies.cpp).
+    Migration{"0014-study-axis-metrics", "ALTER TABLE study_runs ADD COLUMN axis_metrics TEXT NOT NULL DEFAULT '{}';"},
+    // Events with a kind (gain / plant / safety; older rows are gain changes)
+    // and the details of plant and safety events; a hardware run's
+    // saturation and overrun statistics.
+    Migration{"0015-run-events-kind-and-hardware", R"sql(
+ALTER TABLE events ADD COLUMN kind TEXT NOT NULL DEFAULT 'gain';
+ALTER TABLE events ADD COLUMN data TEXT NOT NULL DEFAULT '{}';
+ALTER TABLE runs ADD COLUMN hardware TEXT NOT NULL DEFAULT 'null';
+)sql"},
     // Accounts (db/src/accounts.cpp, db/src/sessions.cpp): users, classes, sign-in
     // sessions and API tokens; secrets are stored as digests only.
-    Migration{"0014-accounts", R"sql(
+    Migration{"0016-accounts", R"sql(
 CREATE TABLE classes (
   name TEXT PRIMARY KEY COLLATE NOCASE,
   title TEXT NOT NULL DEFAULT '',
@@ -233,7 +243,7 @@ CREATE TABLE api_tokens (
 CREATE INDEX api_tokens_by_user ON api_tokens(user_id);
 )sql"},
     // The audit log (db/src/audit.cpp). No foreign keys: rows outlive users and runs.
-    Migration{"0015-audit", R"sql(
+    Migration{"0017-audit", R"sql(
 CREATE TABLE audit (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   at TEXT NOT NULL,
@@ -252,7 +262,7 @@ CREATE INDEX audit_by_class ON audit(class COLLATE NOCASE);
 )sql"},
     // Who a run belongs to: its owner (id and name at the time), their class,
     // and whether the owner shared it with everyone signed in.
-    Migration{"0016-run-owner", R"sql(
+    Migration{"0018-run-owner", R"sql(
 ALTER TABLE runs ADD COLUMN owner_id INTEGER;
 ALTER TABLE runs ADD COLUMN owner TEXT NOT NULL DEFAULT '';
 ALTER TABLE runs ADD COLUMN class TEXT NOT NULL DEFAULT '';
@@ -261,7 +271,7 @@ CREATE INDEX runs_by_owner ON runs(owner_id);
 CREATE INDEX runs_by_class ON runs(class);
 )sql"},
     // The arm's calendar (db/src/bookings.cpp): published slots, their holder, the queue.
-    Migration{"0017-hardware-bookings", R"sql(
+    Migration{"0019-hardware-bookings", R"sql(
 CREATE TABLE hw_slots (
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   starts REAL NOT NULL,

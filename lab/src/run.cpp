@@ -20,8 +20,28 @@ const char* toString(RunStatus s) {
     case RunStatus::diverged: return "diverged";
     case RunStatus::failed: return "failed";
     case RunStatus::aborted: return "aborted";
+    case RunStatus::degraded: return "degraded";
+    case RunStatus::estopped: return "estopped";
   }
   return "unknown";
+}
+
+const std::vector<std::string>& runStatusNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (int i = 0; i <= static_cast<int>(RunStatus::estopped); ++i) v.emplace_back(toString(static_cast<RunStatus>(i)));
+    return v;
+  }();
+  return names;
+}
+
+const char* toString(EventKind k) {
+  switch (k) {
+    case EventKind::gain: return "gain";
+    case EventKind::plant: return "plant";
+    case EventKind::safety: return "safety";
+  }
+  return "gain";
 }
 
 Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
@@ -217,6 +237,7 @@ void Run::applyPendingChanges() noexcept {
     exp_.controller->setParam(p.index, std::span<const double>(p.values.data(), static_cast<std::size_t>(p.count)));
     if (ev) {
       ev->t = t;
+      ev->kind = EventKind::gain;
       ev->paramIndex = p.index;
       ev->count = static_cast<int>(std::max<std::size_t>(nOld, static_cast<std::size_t>(p.count)));
       ev->oldValues = old;
@@ -226,6 +247,24 @@ void Run::applyPendingChanges() noexcept {
   }
   pendingCount_ = 0;
   hasPending_.store(false, std::memory_order_relaxed);
+}
+
+void Run::drainPlantEvents() noexcept {
+  for (;;) {
+    const std::size_t n = exp_.plant->pollEvents(plantEvents_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t slot = eventsPublished_.load(std::memory_order_relaxed);
+      if (slot >= events_.size()) return;  // full: the rest is dropped (4096 per run)
+      ParamEvent& ev = events_[slot];
+      ev.t = plantEvents_[i].t;
+      ev.kind = plantEvents_[i].safety ? EventKind::safety : EventKind::plant;
+      ev.paramIndex = -1;
+      ev.count = 0;
+      ev.plant = plantEvents_[i];
+      eventsPublished_.store(slot + 1, std::memory_order_release);
+    }
+    if (n < plantEvents_.size()) return;
+  }
 }
 
 void Run::finish(RunStatus s, const char* cause) noexcept {
@@ -261,50 +300,46 @@ bool Run::step() noexcept {
 
   // Record the sample of time t (torque filled after the plant applied it).
   std::span<double> row = recorder_.beginRow();
-  const bool haveRow = !row.empty();
-  if (!haveRow) {
-    // Only when memory for the next chunk of samples could not be had.
-    finish(RunStatus::failed, "no memory left to record the samples");
+  if (row.empty()) {
+    // Only when memory for the next samples could not be had (reserveAhead, between steps).
+    finish(RunStatus::failed, "no memory reserved to record the samples (out of memory)");
     return false;
   }
   std::size_t c = 0;
-  if (haveRow) {
-    row[c++] = t;
-    for (int i = 0; i < n_; ++i) {
-      row[c++] = meas_.q[i];
-      if (!task_) {
-        row[c++] = ref_.q[i];
-        row[c++] = meas_.q[i] - ref_.q[i];
-      }
-      row[c++] = 0.0;  // tau, below
+  row[c++] = t;
+  for (int i = 0; i < n_; ++i) {
+    row[c++] = meas_.q[i];
+    if (!task_) {
+      row[c++] = ref_.q[i];
+      row[c++] = meas_.q[i] - ref_.q[i];
     }
-    if (task_) {
-      // The tool position from the measured q (what the controller sees), x_d, e_x and the contact force.
-      Eigen::Vector3d x;
-      exp_.kinematics->toolPosition(meas_.q, x);
-      for (int a = 0; a < taskRef_.q.size(); ++a) {
-        row[c++] = x[a];
-        row[c++] = taskRef_.q[a];
-        row[c++] = x[a] - taskRef_.q[a];
-        row[c++] = a < force.size() ? force[a] : 0.0;
-      }
-    }
-    for (double v : signals_) row[c++] = v;
-    for (int i = 0; i < n_; ++i) {
-      row[c++] = plant.q()[i];
-      row[c++] = meas_.qd[i];
-      row[c++] = plant.qd()[i];
-      if (!task_) row[c++] = ref_.qd[i];
+    row[c++] = 0.0;  // tau, below
+  }
+  if (task_) {
+    // The tool position from the measured q (what the controller sees), x_d, e_x and the contact force.
+    Eigen::Vector3d x;
+    exp_.kinematics->toolPosition(meas_.q, x);
+    for (int a = 0; a < taskRef_.q.size(); ++a) {
+      row[c++] = x[a];
+      row[c++] = taskRef_.q[a];
+      row[c++] = x[a] - taskRef_.q[a];
+      row[c++] = a < force.size() ? force[a] : 0.0;
     }
   }
+  for (double v : signals_) row[c++] = v;
+  for (int i = 0; i < n_; ++i) {
+    row[c++] = plant.q()[i];
+    row[c++] = meas_.qd[i];
+    row[c++] = plant.qd()[i];
+    if (!task_) row[c++] = ref_.qd[i];
+  }
   auto fillTorque = [&](const sim::Vec& tau) {
-    if (!haveRow) return;
     for (int i = 0; i < n_; ++i) row[tauColumn_[static_cast<std::size_t>(i)]] = tau[i];
   };
 
   if (cs != ctrl::ControlStatus::ok || !tau_.allFinite()) {
     fillTorque(tau_);
-    if (haveRow) recorder_.commitRow();
+    recorder_.commitRow();
     finish(cs == ctrl::ControlStatus::fault ? RunStatus::failed : RunStatus::diverged,
            cs == ctrl::ControlStatus::fault ? "controller fault" : "non-finite command from the controller");
     return false;
@@ -316,15 +351,16 @@ bool Run::step() noexcept {
       tauPrev_[i] = std::clamp(tau_[i], -lim, lim);
     }
     fillTorque(tauPrev_);
-    if (haveRow) recorder_.commitRow();
+    recorder_.commitRow();
     time_.store(t, std::memory_order_release);
     finish(RunStatus::completed, "duration reached");
     return false;
   }
   const auto ps = plant.step(tau_);
+  drainPlantEvents();
   tauPrev_ = plant.appliedTorque();
   fillTorque(tauPrev_);
-  if (haveRow) recorder_.commitRow();
+  recorder_.commitRow();
   time_.store(t, std::memory_order_release);
   if (ps.status != sim::PlantStatus::ok) {
     ++k_;  // the bad state is the one at t + Ts
@@ -341,8 +377,9 @@ bool Run::step() noexcept {
 }
 
 const RunEnd& Run::runToEnd() noexcept {
+  recorder_.reserveAhead();
   while (step())
-    if ((k_ & 255) == 0) recorder_.reserveAhead();
+    if ((k_ & 1023) == 0) recorder_.reserveAhead();
   return end_;
 }
 
@@ -412,6 +449,24 @@ std::vector<JointMetrics> taskMetrics(const Run& run) {
   return out;
 }
 
+json eventJson(const ParamEvent& ev, const std::vector<ctrl::ParamSpec>& specs) {
+  if (ev.kind == EventKind::gain) {
+    const auto idx = static_cast<std::size_t>(ev.paramIndex);
+    return {{"t", ev.t},
+            {"kind", "gain"},
+            {"name", idx < specs.size() ? specs[idx].name : std::string("?")},
+            {"old", std::vector<double>(ev.oldValues.begin(), ev.oldValues.begin() + ev.count)},
+            {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}};
+  }
+  const auto& p = ev.plant;
+  json j = {{"t", ev.t}, {"kind", toString(ev.kind)}, {"type", p.type}, {"name", p.type}, {"joint", p.joint},
+            {"value", p.value}, {"limit", p.limit}};
+  if (p.duration > 0 || std::string_view(p.type) == "saturation" || std::string_view(p.type) == "overrun")
+    j["duration"] = p.duration;
+  if (*p.detail) j["detail"] = p.detail;
+  return j;
+}
+
 json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   const auto& e = run.experiment();
   json joints = json::array();
@@ -439,13 +494,7 @@ json runJson(const Run& run, const std::vector<JointMetrics>& metrics) {
   const json conds = conditionsJson(e.controller->conditions());
   json events = json::array();
   const auto& specs = e.controller->info().params;
-  for (std::size_t i = 0; i < run.eventCount(); ++i) {
-    const auto& ev = run.event(i);
-    events.push_back({{"t", ev.t},
-                      {"name", specs[static_cast<std::size_t>(ev.paramIndex)].name},
-                      {"old", std::vector<double>(ev.oldValues.begin(), ev.oldValues.begin() + ev.count)},
-                      {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}});
-  }
+  for (std::size_t i = 0; i < run.eventCount(); ++i) events.push_back(eventJson(run.event(i), specs));
   const auto& end = run.end();
   json j = {{"controller", e.controllerId},
             {"variant", e.variant},

@@ -1,4 +1,5 @@
 #include "robustlab/server/api.hpp"
+#include "robustlab/server/study_manager.hpp"
 
 #include "handler_util.hpp"
 
@@ -108,7 +109,10 @@ void RouteContext::requireOn(Action action, const ResourceOwner& owner) const {
 
 Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
          hw::HardwareBackend* hardware)
-    : s_{library, runs, db, std::move(webDir), hardware} {}
+    : studies_(std::make_unique<StudyManager>(library, db)),
+      s_{library, runs, db, std::move(webDir), hardware, nullptr, studies_.get()} {}
+
+Api::~Api() = default;
 
 Response Api::handle(const Request& req) noexcept {
   try {
@@ -137,19 +141,23 @@ bool Api::answersInline(const Request& req) const {
   return false;
 }
 
-std::optional<long long> Api::streamTarget(const std::string& target) {
+std::optional<StreamTarget> Api::streamTarget(const std::string& target) {
   auto split = splitTarget(target);
   if (!split) return std::nullopt;
   const auto parts = splitPath(split->first);
-  if (parts.size() != 3 || parts[0] != "ws" || parts[1] != "runs") return std::nullopt;
+  if (parts.size() != 3 || parts[0] != "ws" || (parts[1] != "runs" && parts[1] != "studies")) return std::nullopt;
   long long id = 0;
   try {
     id = parseId(parts[2]);
   } catch (const ApiError&) {
     return std::nullopt;
   }
-  if (auto live = s_.runs.find(id); live && !live->deleteRequested()) return id;
-  if (s_.db.getRun(id, false)) return id;
+  if (parts[1] == "studies") {
+    if (s_.studies && s_.studies->exists(id)) return StreamTarget{StreamTarget::Kind::study, id};
+    return std::nullopt;
+  }
+  if (auto live = s_.runs.find(id); live && !live->deleteRequested()) return StreamTarget{StreamTarget::Kind::run, id};
+  if (s_.db.getRun(id, false)) return StreamTarget{StreamTarget::Kind::run, id};
   return std::nullopt;
 }
 
@@ -157,9 +165,10 @@ Api::StreamGrant Api::authorizeStream(const Request& req) noexcept {
   StreamGrant g;
   try {
     auto split = splitTarget(req.target);
-    std::optional<long long> id = split ? streamTarget(req.target) : std::nullopt;
+    std::optional<StreamTarget> id = split ? streamTarget(req.target) : std::nullopt;
     if (!id) {
-      g.refused = errorResponse(404, "not_found", "no such stream " + req.target + "; use /ws/runs/{id} of an existing run");
+      g.refused = errorResponse(404, "not_found",
+                                "no such stream " + req.target + "; use /ws/runs/{id} of an existing run or /ws/studies/{id} of an existing study");
       return g;
     }
     const Route* row = nullptr;
@@ -179,14 +188,14 @@ Api::StreamGrant Api::authorizeStream(const Request& req) noexcept {
         g.refused = std::move(*refused);
         return g;
       }
-    g.runId = *id;
-    if (s_.access) {
+    g.target = *id;
+    if (s_.access && id->kind == StreamTarget::Kind::run) {
       Presence::Watcher w;
       w.userId = ctx.principal.id;
       w.name = ctx.principal.signedIn() ? ctx.principal.name : "";
       w.displayName = ctx.principal.signedIn() ? ctx.principal.displayName : ctx.principal.label();
       w.role = ctx.principal.signedIn() ? std::string(db::roleName(ctx.principal.role)) : ctx.principal.label();
-      g.ticket = s_.access->presence.enter(*id, std::move(w));
+      g.ticket = s_.access->presence.enter(id->id, std::move(w));
     }
   } catch (const ApiError& e) {
     g.refused = errorResponse(e.status(), e.code(), e.what(), e.allowed());
@@ -196,6 +205,11 @@ Api::StreamGrant Api::authorizeStream(const Request& req) noexcept {
     g.refused = errorResponse(500, "internal", "internal error");
   }
   return g;
+}
+
+bool Api::subscribe(const StreamTarget& target, std::shared_ptr<Subscriber> sub) {
+  if (target.kind == StreamTarget::Kind::study) return s_.studies && s_.studies->subscribe(target.id, std::move(sub));
+  return s_.runs.subscribe(target.id, std::move(sub));
 }
 
 Response Api::route(const Request& req, const std::string& path, const Query& query) {

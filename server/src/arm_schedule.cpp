@@ -8,6 +8,7 @@
 #include "robustlab/server/access.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <thread>
 #include <cmath>
@@ -21,10 +22,20 @@ using nlohmann::json;
 
 namespace {
 
+// The arm with the asker's role limits on top of the arm's own (which saturate
+// and report their episodes below, in the hardware layer): a torque command
+// beyond the role's limit is clamped to it, and each clamping episode is
+// reported as a safety event when it starts (never a silent change); a joint
+// faster than the role's speed limit stops the run (speed cannot be clamped on
+// a torque command). The arm's own events pass through.
 class LimitedPlant final : public sim::Plant {
  public:
   LimitedPlant(std::unique_ptr<sim::Plant> arm, HardwareLimits limits, sim::CommandKind command)
-      : arm_(std::move(arm)), limits_(std::move(limits)), command_(command), cmd_(arm_->dof()) {}
+      : arm_(std::move(arm)), limits_(std::move(limits)), command_(command), cmd_(arm_->dof()),
+        limit_(arm_->torqueLimit()), clamping_(static_cast<std::size_t>(arm_->dof()), false) {
+    if (command_ == sim::CommandKind::torque && limits_.torqueLimit > 0)
+      for (int i = 0; i < limit_.size(); ++i) limit_[i] = std::min(limit_[i], limits_.torqueLimit);
+  }
   int dof() const override { return arm_->dof(); }
   std::vector<std::string> jointNames() const override { return arm_->jointNames(); }
   double controlPeriod() const override { return arm_->controlPeriod(); }
@@ -33,7 +44,14 @@ class LimitedPlant final : public sim::Plant {
     const double tl = limits_.torqueLimit;
     sim::PlantStepResult r;
     if (command_ == sim::CommandKind::torque && tl > 0) {
-      for (int i = 0; i < cmd_.size(); ++i) cmd_[i] = std::clamp(u[i], -tl, tl);
+      for (int i = 0; i < cmd_.size(); ++i) {
+        cmd_[i] = std::clamp(u[i], -tl, tl);
+        const bool clamped = cmd_[i] != u[i];
+        const auto j = static_cast<std::size_t>(i);
+        if (clamped && !clamping_[j])
+          queue({arm_->time(), true, "saturation", i, u[i], tl, 0, "torque (the limit of your role on the arm)"});
+        clamping_[j] = clamped;
+      }
       r = arm_->step(cmd_);
     } else {
       r = arm_->step(u);
@@ -42,8 +60,39 @@ class LimitedPlant final : public sim::Plant {
     if (limits_.speedLimit > 0) {
       const auto& qd = arm_->qd();
       for (int i = 0; i < qd.size(); ++i)
-        if (std::abs(qd[i]) > limits_.speedLimit)
+        if (std::abs(qd[i]) > limits_.speedLimit) {
+          queue({arm_->time(), true, "speed_limit", i, qd[i], limits_.speedLimit, 0, "the speed limit of your role on the arm"});
           return {sim::PlantStatus::fault, "a joint went faster than the speed limit of your role"};
+        }
+    }
+    return r;
+  }
+  double time() const override { return arm_->time(); }
+  const sim::Vec& q() const override { return arm_->q(); }
+  const sim::Vec& qd() const override { return arm_->qd(); }
+  const sim::Vec& appliedTorque() const override { return arm_->appliedTorque(); }
+  const sim::Vec& torqueLimit() const override { return limit_; }
+  const sim::Vec& contactForce() const override { return arm_->contactForce(); }
+  bool measuresItself() const override { return arm_->measuresItself(); }
+  std::size_t pollEvents(std::span<sim::PlantEvent> out) noexcept override {
+    std::size_t n = arm_->pollEvents(out);
+    while (n < out.size() && head_ != tail_) out[n++] = events_[head_++ % events_.size()];
+    return n;
+  }
+
+ private:
+  // A fixed ring (no allocation in the step); when it is full the oldest is kept.
+  void queue(const sim::PlantEvent& e) noexcept {
+    if (tail_ - head_ < events_.size()) events_[tail_++ % events_.size()] = e;
+  }
+  std::unique_ptr<sim::Plant> arm_;
+  HardwareLimits limits_;
+  sim::CommandKind command_;
+  sim::Vec cmd_, limit_;
+  std::vector<bool> clamping_;
+  std::array<sim::PlantEvent, 32> events_{};
+  std::size_t head_ = 0, tail_ = 0;
+};
     }
     return r;
   }

@@ -137,8 +137,10 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
 
 Response listRuns(ApiServices& svc, RouteContext& ctx) {
   db::RunFilter f;
-  const std::vector<std::string> statuses = {"running", "completed", "stopped", "diverged", "failed", "aborted",
-                                             "interrupted"};
+  // Every status a run can end with (lab::runStatusNames(): degraded, estopped…), and a run
+  // that a labd crash interrupted.
+  std::vector<std::string> statuses = lab::runStatusNames();
+  if (std::find(statuses.begin(), statuses.end(), "interrupted") == statuses.end()) statuses.push_back("interrupted");
   if (auto it = ctx.query.find("scenario"); it != ctx.query.end()) f.scenario = it->second;
   if (auto it = ctx.query.find("controller"); it != ctx.query.end()) f.controller = it->second;
   if (auto it = ctx.query.find("status"); it != ctx.query.end() && !it->second.empty()) {
@@ -175,7 +177,8 @@ Response getRun(ApiServices& svc, RouteContext& ctx) {
   j["stored"] = d.live ? d.live->stored() : true;
   j["params_now"] = d.live ? d.live->currentParams() : [&] {
     json p = d.record.params;
-    for (const auto& e : d.record.events) p[e.at("name").get<std::string>()] = e.at("new");
+    for (const auto& e : d.record.events)
+      if (e.value("kind", "gain") == "gain") p[e.at("name").get<std::string>()] = e.at("new");
     return p;
   }();
   // What the asker may do with it (the dashboard disables the rest, with the reason).
@@ -256,9 +259,13 @@ Response postRunStore(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
   if (auto live = svc.runs.find(id); live && live->storeFailed()) {
     if (auto problem = svc.runs.storageProblem()) throw ApiError(503, "storage_error", *problem);
+    const int before = live->storeAttempts();
     svc.runs.retryStore(id);
-    // Wait a little for the outcome, so that the answer carries it.
-    for (int i = 0; i < 250 && !live->stored(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    // Wait briefly (this holds a worker) for the outcome, so that the answer usually carries it;
+    // otherwise 202: GET /api/runs/{id} says "stored" once it is.
+    for (int i = 0; i < 50 && live->storeAttempts() == before; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (live->storeAttempts() != before && !live->stored())
+      throw ApiError(503, "storage_error", "storing run " + std::to_string(id) + " failed again: " + live->final().cause);
     return jsonResponse(live->stored() ? 200 : 202,
                         {{"stored", live->stored()}, {"status", live->final().status}, {"cause", live->final().cause}});
   }

@@ -185,11 +185,11 @@ void HttpSession<Stream>::upgrade(std::shared_ptr<http::request<http::string_bod
         self->idle_ = false;
         std::shared_ptr<WsSession<Stream>> ws;
         if constexpr (isTls<Stream>)
-          ws = std::make_shared<WsSession<Stream>>(std::move(self->stream_), self->ctx_, grant->runId,
+          ws = std::make_shared<WsSession<Stream>>(std::move(self->stream_), self->ctx_, grant->target,
                                                    std::move(grant->ticket));
         else
           ws = std::make_shared<WsSession<Stream>>(PlainStream(self->stream_.release_socket()), self->ctx_,
-                                                   grant->runId, std::move(grant->ticket));
+                                                   grant->target, std::move(grant->ticket));
         self->upgraded_ = true;
         ws->start(req);
       } catch (const std::exception& e) {

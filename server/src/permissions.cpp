@@ -43,6 +43,10 @@ const std::array kTable = {
   Row{Action::manage_users,   {{{any}, {cls}, {none}, {none}, {none}}}, "manage this user"},
   Row{Action::manage_classes, {{{any}, {none}, {none}, {none}, {none}}}, "create classes"},
   Row{Action::read_audit,     {{{any}, {cls}, {none}, {none}, {none}}}, "read the audit log"},
+  // A study runs many runs on the server's cores (they would slow a class's live runs): staff start them;
+  // their results are the lab's, readable by everyone signed in.
+  Row{Action::run_study,      {{{any}, {any}, {none}, {none}, {none}}}, "run, cancel or delete studies"},
+  Row{Action::read_study,     {{{any}, {any}, {any}, {any}, {none}}}, "read studies"},
 };
 // clang-format on
 
@@ -50,7 +54,7 @@ constexpr std::array kActions = {
     Action::public_,      Action::catalogue,     Action::start_run,    Action::read_run,       Action::control_run,
     Action::delete_run,   Action::share_run,     Action::start_hardware, Action::read_hardware, Action::estop,
     Action::watch_camera, Action::read_bookings, Action::book_hardware, Action::manage_slots,  Action::own_account,
-    Action::manage_users, Action::manage_classes, Action::read_audit,
+    Action::manage_users, Action::manage_classes, Action::read_audit,   Action::run_study,      Action::read_study,
 };
 static_assert(kActions.size() == kTable.size(), "every action has one row");
 
@@ -114,6 +118,8 @@ std::string_view actionName(Action a) {
     case Action::book_hardware: return "book_hardware";
     case Action::manage_slots: return "manage_slots";
     case Action::own_account: return "own_account";
+    case Action::run_study: return "run_study";
+    case Action::read_study: return "read_study";
     case Action::manage_users: return "manage_users";
     case Action::manage_classes: return "manage_classes";
     case Action::read_audit: return "read_audit";

@@ -148,7 +148,7 @@ class HttpSession : public TrackedSession, public std::enable_shared_from_this<H
 template <class Stream>
 class WsSession : public Subscriber, public std::enable_shared_from_this<WsSession<Stream>> {
  public:
-  WsSession(Stream&& stream, ServerContext& ctx, long long runId, std::shared_ptr<void> ticket);
+  WsSession(Stream&& stream, ServerContext& ctx, StreamTarget target, std::shared_ptr<void> ticket);
   ~WsSession() override;
   void start(std::shared_ptr<http::request<http::string_body>> req);
 
@@ -167,7 +167,7 @@ class WsSession : public Subscriber, public std::enable_shared_from_this<WsSessi
   websocket::stream<Stream> ws_;
   ServerContext& ctx_;
   std::shared_ptr<ConnectionTracker> conns_;
-  long long runId_;
+  StreamTarget target_;
   std::shared_ptr<void> ticket_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;

@@ -12,8 +12,8 @@
 namespace rl::server {
 
 template <class Stream>
-WsSession<Stream>::WsSession(Stream&& stream, ServerContext& ctx, long long runId, std::shared_ptr<void> ticket)
-    : ws_(std::move(stream)), ctx_(ctx), conns_(ctx.conns), runId_(runId), ticket_(std::move(ticket)) {
+WsSession<Stream>::WsSession(Stream&& stream, ServerContext& ctx, StreamTarget target, std::shared_ptr<void> ticket)
+    : ws_(std::move(stream)), ctx_(ctx), conns_(ctx.conns), target_(target), ticket_(std::move(ticket)) {
   conns_->addStream();
 }
 
@@ -73,7 +73,7 @@ void WsSession<Stream>::onAccept(beast::error_code ec) {
     bool ok = false;
     std::string error;
     try {
-      ok = self->ctx_.runs.subscribe(self->runId_, self);
+      ok = self->ctx_.api.subscribe(self->target_, self);
     } catch (const std::exception& e) {
       error = e.what();
       if (error.empty()) error = "unknown error";
@@ -87,10 +87,10 @@ template <class Stream>
 void WsSession<Stream>::subscribed(bool ok, std::string error) {
   if (!error.empty()) {
     // A damaged database, the memory budget…: the client is told, labd goes on.
-    std::cerr << "labd: stream of run " << runId_ << " failed: " << error << std::endl;
+    std::cerr << "labd: stream of " << target_.describe() << " failed: " << error << std::endl;
     return failStream(error, error.find("memory") != std::string::npos ? "busy" : "internal");
   }
-  if (!ok) return failStream("there is no run " + std::to_string(runId_), "not_found");
+  if (!ok) return failStream("there is no " + target_.describe(), "not_found");
   doRead();
 }
 

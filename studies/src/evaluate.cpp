@@ -1,5 +1,7 @@
 #include "robustlab/studies/evaluate.hpp"
 
+#include "robustlab/lab/numbers.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -14,15 +16,14 @@ std::optional<double> defaultUndefined(const std::string& metric, double duratio
   return std::nullopt;
 }
 
-namespace {
-
-// Per-joint values of one metric from metricsJson().
 std::vector<std::optional<double>> jointValues(const json& metrics, const std::string& metric) {
   std::vector<std::optional<double>> out;
-  if (!metrics.contains(metric)) return out;
+  if (!metrics.is_object() || !metrics.contains(metric) || !metrics.at(metric).is_array()) return out;
   for (const auto& v : metrics.at(metric)) out.push_back(v.is_number() ? std::optional<double>(v.get<double>()) : std::nullopt);
   return out;
 }
+
+namespace {
 
 std::optional<double> reduce(const MetricRef& ref, std::vector<std::optional<double>> v, std::optional<double> undefinedValue) {
   for (auto& x : v)
@@ -49,11 +50,8 @@ std::optional<double> reduce(const MetricRef& ref, std::vector<std::optional<dou
   return acc;
 }
 
-std::string numberText(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+// Every digit the value has (a bound of 100000.0001 is not shown as 100000).
+std::string numberText(double v) { return lab::numparse::format(v); }
 
 }  // namespace
 
@@ -76,6 +74,10 @@ std::optional<double> reduceMetric(const MetricRef& ref, const std::vector<lab::
                                    std::optional<double> undefinedValue, double duration) {
   if (!undefinedValue) undefinedValue = defaultUndefined(ref.metric, duration);
   return reduce(ref, jointValues(metricsJson(metrics), ref.metric), undefinedValue);
+}
+
+const json& metricsOf(const db::StudyRunRecord& run, const MetricRef& ref) {
+  return ref.axis ? run.axisMetrics : run.metrics;
 }
 
 db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::unique_ptr<lab::Run>* keep,
@@ -107,6 +109,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
   r.params = rq.gainJson;
   r.plantValues = rq.plantJson;
   r.metrics = metricsJson(metrics);
+  if (run->experiment().taskReference) r.axisMetrics = metricsJson(lab::taskMetrics(*run));
   const double duration = run->experiment().duration;
 
   json violations = json::array();
@@ -131,7 +134,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
     }
   }
   for (const auto& b : study.constraints.metrics) {
-    const auto v = reduce(b.ref, jointValues(r.metrics, b.ref.metric), defaultUndefined(b.ref.metric, duration));
+    const auto v = reduce(b.ref, jointValues(metricsOf(r, b.ref), b.ref.metric), defaultUndefined(b.ref.metric, duration));
     if (!v) violations.push_back(b.ref.label() + " is undefined");
     else if (b.max && *v > *b.max) violations.push_back(b.ref.label() + " = " + numberText(*v) + " > " + numberText(*b.max));
     else if (b.min && *v < *b.min) violations.push_back(b.ref.label() + " = " + numberText(*v) + " < " + numberText(*b.min));
@@ -143,7 +146,7 @@ db::StudyRunRecord evaluateRun(const Study& study, const RunRequest& rq, std::un
     double J = 0;
     bool defined = true;
     for (const auto& o : study.objectives) {
-      const auto v = reduce(o.ref, jointValues(r.metrics, o.ref.metric),
+      const auto v = reduce(o.ref, jointValues(metricsOf(r, o.ref), o.ref.metric),
                             o.undefinedValue ? o.undefinedValue : defaultUndefined(o.ref.metric, duration));
       if (v && std::isfinite(*v)) {
         r.objectives.push_back(*v);

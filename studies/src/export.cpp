@@ -2,6 +2,7 @@
 
 #include "robustlab/lab/metrics.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/studies/study.hpp"
 
 namespace rl::studies {
 
@@ -23,13 +24,22 @@ std::string csvField(const std::string& s) {
 
 std::string num(const json& v) { return v.is_number() ? lab::formatNumber(v.get<double>()) : std::string(); }
 
-std::vector<std::string> objectiveLabels(const json& spec) {
+// The objectives' labels as the study names them (MetricRef::label(): "rmse.z",
+// "e_peak.axes.max", "settling_time.2"), parsed against the study's preset. A
+// preset no longer in the library, or changed so that an objective no longer
+// reads, leaves "objective.N" (the column's values are the stored ones).
+std::vector<std::string> objectiveLabels(const json& spec, const lab::Scenario* scenario) {
   std::vector<std::string> out;
   if (!spec.contains("objectives") || !spec.at("objectives").is_array()) return out;
-  for (const auto& o : spec.at("objectives")) {
-    std::string joint = "max";
-    if (o.contains("joint")) joint = o.at("joint").is_string() ? o.at("joint").get<std::string>() : o.at("joint").dump();
-    out.push_back(o.value("metric", std::string("?")) + "." + joint);
+  const json& objectives = spec.at("objectives");
+  for (std::size_t i = 0; i < objectives.size(); ++i) {
+    const std::string where = "objectives[" + std::to_string(i) + "]";
+    try {
+      out.push_back(scenario ? parseMetricRef(objectives[i], *scenario, where).label()
+                             : "objective." + std::to_string(i + 1));
+    } catch (const StudyError&) {
+      out.push_back("objective." + std::to_string(i + 1));
+    }
   }
   return out;
 }
@@ -60,20 +70,28 @@ json runJson(const db::StudyRunRecord& r) {
           {"objective", r.objective ? json(*r.objective) : json()},
           {"objectives", r.objectives},
           {"metrics", r.metrics},
+          {"axis_metrics", r.axisMetrics},
           {"run_id", r.runId ? json(*r.runId) : json()}};
 }
 
-void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ostream& out) {
+void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, const lab::ScenarioLibrary& lib,
+                   std::ostream& out) {
+  const lab::Scenario* scenario = lib.find(study.scenario);
   const auto first = store.runs(study.id, 0, 1);
   std::vector<std::string> gains, plants, metrics;
-  std::size_t joints = 0;
+  std::size_t joints = 0, axes = 0;
   if (!first.empty()) {
     for (const auto& [k, v] : first[0].params.items()) gains.push_back(k);
     for (const auto& [k, v] : first[0].plantValues.items()) plants.push_back(k);
     for (const auto& [k, v] : first[0].metrics.items()) joints = std::max(joints, v.size());
+    for (const auto& [k, v] : first[0].axisMetrics.items()) axes = std::max(axes, v.size());
   }
+  // Task-space presets: the axes' names from the study's preset (x, y, z), else numbers.
+  std::vector<std::string> axisNames;
+  for (std::size_t a = 0; a < axes; ++a)
+    axisNames.push_back(scenario && a < scenario->axisNames.size() ? scenario->axisNames[a] : std::to_string(a + 1));
   for (const auto& m : lab::metricNames()) metrics.push_back(m);
-  const auto objectives = objectiveLabels(study.spec);
+  const auto objectives = objectiveLabels(study.spec, scenario);
   out << "index,point,plant,seed";
   for (const auto& g : gains) out << "," << csvField(g);
   for (const auto& p : plants) out << "," << csvField(p);
@@ -81,6 +99,8 @@ void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ost
   for (const auto& o : objectives) out << "," << csvField(o);
   for (const auto& m : metrics)
     for (std::size_t j = 0; j < joints; ++j) out << "," << m << "." << (j + 1);
+  for (const auto& m : metrics)
+    for (std::size_t a = 0; a < axes; ++a) out << "," << m << "." << axisNames[a];
   out << ",violations\n";
   for (long long off = 0;; off += kPage) {
     const auto page = store.runs(study.id, off, kPage);
@@ -95,6 +115,11 @@ void writeStudyCsv(db::StudyStore& store, const db::StudyRecord& study, std::ost
       for (const auto& m : metrics)
         for (std::size_t j = 0; j < joints; ++j) {
           const json& v = r.metrics.contains(m) && j < r.metrics.at(m).size() ? r.metrics.at(m)[j] : json();
+          out << "," << num(v);
+        }
+      for (const auto& m : metrics)
+        for (std::size_t a = 0; a < axes; ++a) {
+          const json& v = r.axisMetrics.contains(m) && a < r.axisMetrics.at(m).size() ? r.axisMetrics.at(m)[a] : json();
           out << "," << num(v);
         }
       std::string why;

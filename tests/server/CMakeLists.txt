@@ -2,8 +2,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(MATIO_SERVER_TEST REQUIRED IMPORTED_TARGET matio)
-robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_labd_history.cpp test_routes.cpp
-               test_labd_reports.cpp test_permissions.cpp test_accounts_api.cpp test_camera.cpp test_tls.cpp
+robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_labd_hardware_tracking.cpp test_labd_history.cpp test_labd_studies.cpp
+               test_routes.cpp test_labd_reports.cpp test_permissions.cpp test_accounts_api.cpp test_camera.cpp test_tls.cpp
                LIBS robustlab_db robustlab_server PkgConfig::MATIO_SERVER_TEST)
 target_compile_definitions(test_server PRIVATE LABD_PATH="$<TARGET_FILE:labd>" LABCTL_PATH="$<TARGET_FILE:labctl>")
 add_dependencies(test_server labd labctl)

@@ -7,6 +7,7 @@
 // expectation below is written from the issue's table, independently of
 // server/src/permissions.cpp.
 #include "auth_client.hpp"
+#include "labd_hardware.hpp"
 
 #include "robustlab/db/bookings.hpp"
 #include "robustlab/db/sessions.hpp"
@@ -14,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <set>
 
 using namespace labd_test;
@@ -366,6 +368,58 @@ TEST(Slots, DrivingTheArmNeedsTheSlotUnderWay) {
   EXPECT_TRUE(bobHolds) << cal.dump();
   EXPECT_EQ(send(port(), "POST", "/api/runs", creds_[bob], hw).error(), "no_hardware");
   send(port(), "DELETE", "/api/slots/" + std::to_string(slot), creds_[admin]);
+}
+
+// The per-role limits on the arm (--hardware-limits), end to end against the
+// emulator: a student's duration past the limit and a gain out of its range are
+// refused naming the allowed values; a torque past the role's limit is clamped
+// and each clamping episode is a safety event of the run (never a silent change).
+TEST(HardwareLimits, AStudentsRunIsHeldToTheRolesLimitsAndSaysSo) {
+  const auto dir = freshDir("limits");
+  const auto db = dir / "limits.db";
+  makeUsers(db, {{"root", Role::admin, ""}, {"teach", Role::instructor, "c1"}, {"alice", Role::student, "c1"}});
+  {
+    std::ofstream f(dir / "limits.json");
+    f << R"({"student": {"max_duration": 5, "torque_limit": 0.05, "params": {"c1": [0, 100]}}})";
+  }
+  Emulator emu(dir / "arm");
+  Labd labd(db, {"--hardware", emu.link().string(), "--hardware-limits", (dir / "limits.json").string()});
+  Creds teachC, aliceC;
+  teachC.cookie = signIn(labd.port(), "teach", "password-123");
+  aliceC.cookie = signIn(labd.port(), "alice", "password-123");
+  const double now = rl::db::unixNow();
+  auto pub = send(labd.port(), "POST", "/api/slots", teachC,
+                  json{{"from", rl::db::isoFromUnix(now - 60)}, {"to", rl::db::isoFromUnix(now + 1740)}, {"length_minutes", 30}}.dump());
+  ASSERT_EQ(pub.status, 201) << pub.body;
+  const long long slot = pub.j()["slots"][0]["id"];
+  ASSERT_EQ(send(labd.port(), "POST", "/api/slots/" + std::to_string(slot) + "/booking", aliceC).status, 200);
+  json run = {{"scenario", "ch5-cool-absmc-5ms"}, {"controller", "absmc_pid"}, {"duration", 10}, {"backend", "hardware"}};
+  auto tooLong = send(labd.port(), "POST", "/api/runs", aliceC, run.dump());
+  EXPECT_EQ(tooLong.status, 400) << tooLong.body;
+  EXPECT_NE(tooLong.body.find("at most 5 s"), std::string::npos) << tooLong.body;
+  run["duration"] = 1.0;
+  run["params"] = {{"c1", 500}};
+  auto tooHigh = send(labd.port(), "POST", "/api/runs", aliceC, run.dump());
+  EXPECT_EQ(tooHigh.status, 400) << tooHigh.body;
+  EXPECT_NE(tooHigh.body.find("[0, 100]"), std::string::npos) << tooHigh.body;
+  run.erase("params");
+  auto started = send(labd.port(), "POST", "/api/runs", aliceC, run.dump());
+  ASSERT_EQ(started.status, 201) << started.body;
+  const long long id = started.j()["id"];
+  json done;
+  ASSERT_TRUE(eventually([&] {
+    done = send(labd.port(), "GET", "/api/runs/" + std::to_string(id), aliceC).j();
+    return done.value("status", "running") != "running";
+  }, 60)) << done.dump();
+  int byRole = 0;
+  for (const auto& e : eventsOfType(done, "saturation"))
+    if (e.value("detail", "").find("your role") != std::string::npos) {
+      ++byRole;
+      EXPECT_EQ(e.value("limit", 0.0), 0.05) << e.dump();
+      EXPECT_GT(std::abs(e.value("value", 0.0)), 0.05) << e.dump();
+    }
+  EXPECT_GT(byRole, 0) << "the role's torque limit clamped silently: " << done.dump().substr(0, 3000);
+  send(labd.port(), "DELETE", "/api/slots/" + std::to_string(slot), teachC);
 }
 
 }  // namespace

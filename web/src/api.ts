@@ -1,5 +1,5 @@
 // Thin client for labd's HTTP API (docs/api.md). All URLs root-absolute.
-import { apiErrorFrom } from './lib/errors';
+import { call, wsUrlOf } from './lib/http';
 import type { HardwareStatus } from './lib/hardware';
 import type { HardwareSession, Me, MeUser } from './lib/session';
 import type {
@@ -13,22 +13,8 @@ import type {
   SeriesResult,
 } from './lib/types';
 
-/** Called when labd answers 401 (the session ended, or nobody signed in): the shell shows the sign-in page. */
-export const authEvents = { onUnauthorized: (): void => {} };
-
-async function call<T>(method: string, url: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: { Accept: 'application/json' } };
-  if (body !== undefined) {
-    init.body = JSON.stringify(body);
-    (init.headers as Record<string, string>)['Content-Type'] = 'application/json';
-  }
-  const res = await fetch(url, init);
-  const text = await res.text();
-  if (res.status === 401 && !url.startsWith('/api/login')) authEvents.onUnauthorized();
-  if (!res.ok) throw apiErrorFrom(res.status, text);
-  if (res.status === 204 || text === '') return undefined as T;
-  return JSON.parse(text) as T;
-}
+/** Called when labd answers 401: the shell shows the sign-in page (lib/http.ts). */
+export { authEvents } from './lib/http';
 
 export type StartRequest = {
   scenario: string;
@@ -66,7 +52,7 @@ export const api = {
     return call<SeriesResult>('GET', `/api/runs/${id}/series?${p}`);
   },
   hardware: () => call<HardwareStatus & { session?: HardwareSession }>('GET', '/api/hardware'),
-  estop: () => call<{ stopped: boolean; run: number | null }>('POST', '/api/hardware/estop'),
+  estop: () => call<{ stopped: boolean; run: number | null; by?: string; torque_off?: boolean }>('POST', '/api/hardware/estop'),
   me: () => call<Me>('GET', '/api/me'),
   login: (user: string, password: string) => call<{ user: MeUser; expires_at: string }>('POST', '/api/login', { user, password }),
   logout: () => call<void>('POST', '/api/logout'),
@@ -123,6 +109,5 @@ export const links = {
 };
 
 export function wsUrl(id: number): string {
-  const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${proto}//${location.host}/ws/runs/${id}`;
+  return wsUrlOf(`/ws/runs/${id}`);
 }

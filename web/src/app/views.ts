@@ -7,6 +7,7 @@ import { ExercisesView } from '../ui/exercises';
 import { HistoryView } from '../ui/history';
 import { LiveView } from '../ui/live/view';
 import { SignInView } from '../ui/signin';
+import { studiesRow } from '../ui/study';
 import { navigate, type ViewModule } from './router';
 
 export interface Views {
@@ -60,6 +61,7 @@ export function makeViews(): Views {
     { id: 'audit', label: 'Audit', el: audit.el, show: () => audit.load() },
     { id: 'signin', el: signin.el, show: (m) => signin.show(m.query.get('next')) },
     { id: 'exercises', label: 'Exercises', el: exercises.el, show: (m) => exercises.show(m.parts) },
+    studiesRow(live),
   ];
   return { live, history, compare, signin, bookings, audit, table };
 }

@@ -1,4 +1,4 @@
-// The arm's calendar (db/src/bookings.cpp; migration "0017-hardware-bookings"):
+// The arm's calendar (db/src/bookings.cpp; migration "0019-hardware-bookings"):
 // slots an instructor publishes, each held by at most one user, and a queue of
 // users waiting for the next free slot. Times are Unix seconds; a slot is
 // [starts, ends). The rules on who may book what live in the server

@@ -3,7 +3,8 @@
 // Schema of the runs (see docs/server.md):
 //   runs    — one row per run: names, mode, status, times, channel layout (JSON)
 //   params  — the gains a run started with, one row per parameter
-//   events  — gain changes applied during the run (t, name, old, new)
+//   events  — the run's events: gain changes (t, name, old, new) and, with
+//             their kind (migration 0015), the plant's and safety events (data: JSON)
 //   metrics — per joint (then task axis) and metric: value or the reason it is
 //             undefined, with the entry's space (joint | task) and units
 //   series  — the samples, per channel in compressed chunks (db/series.hpp)
@@ -42,7 +43,7 @@ struct RunRecord {
   std::string backend = "sim";                 // "sim" or "hardware"
   bool ideal = false;                          // ran on the nominal model (RunOptions::idealPlant)
   std::string variant;                         // the preset entry its gains came from ("" if none)
-  // Who it belongs to (migration 0016-run-owner): the owner's user id (0: the
+  // Who it belongs to (migration 0018-run-owner): the owner's user id (0: the
   // single-user mode or a run from before accounts) and name, their class, and
   // whether it is shared with everyone signed in.
   long long ownerId = 0;
@@ -59,7 +60,10 @@ struct RunRecord {
   nlohmann::json joints = nlohmann::json::array();      // joint names
   nlohmann::json conditions = nlohmann::json::array();  // of the starting gains
   nlohmann::json params = nlohmann::json::object();     // starting gains {name: [values]}
-  nlohmann::json events = nlohmann::json::array();      // [{t, name, old, new}]
+  // [{t, kind: "gain", name, old, new} | {t, kind: "plant"|"safety", type, joint, value, limit, duration?, …}]
+  nlohmann::json events = nlohmann::json::array();
+  nlohmann::json hardware;                              // runs on the arm: saturation, overruns (null otherwise)
+  std::string phase;                                    // not stored: what a running run does ("moving_to_start")
   nlohmann::json metrics;  // [{name, space, unit, effort_unit, metrics, reasons}] or null
 };
 

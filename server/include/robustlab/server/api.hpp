@@ -30,6 +30,15 @@ namespace rl::server {
 class Access;
 class ArmSchedule;
 class CameraRelay;
+class StudyManager;  // study_manager.hpp
+
+// What a WebSocket streams: a run (/ws/runs/{id}) or a study's progress (/ws/studies/{id}).
+struct StreamTarget {
+  enum class Kind { run, study };
+  Kind kind = Kind::run;
+  long long id = 0;
+  std::string describe() const { return (kind == Kind::run ? "run " : "study ") + std::to_string(id); }
+};
 
 // What the handlers work with.
 struct ApiServices {
@@ -42,6 +51,7 @@ struct ApiServices {
   ArmSchedule* schedule = nullptr;  // hardware sessions (arm_schedule.hpp); null: no rules beyond the table
   CameraRelay* camera = nullptr;    // `labd --camera URL` (camera.hpp); null: no camera
   ExerciseService* exercises = nullptr;  // `labd --exercises` (exercise_service.hpp); null: none
+  StudyManager* studies = nullptr;  // POST /api/studies (owned by the Api)
 };
 
 // Decides whether a matched request may go on: nullopt lets it through, a
@@ -53,22 +63,25 @@ class Api {
   // `hardware` must outlive the RunManager's runs.
   Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
       hw::HardwareBackend* hardware = nullptr);
+  ~Api();  // stops the studies it runs (their finished runs are kept)
 
   Response handle(const Request& request) noexcept;
 
   // Whether the request's route answers on the I/O thread (Exec::io).
   bool answersInline(const Request& request) const;
 
-  // The run id of a WebSocket target "/ws/runs/{id}", if the run exists.
-  std::optional<long long> streamTarget(const std::string& target);
+  // The stream of a WebSocket target "/ws/runs/{id}" or "/ws/studies/{id}", if it exists.
+  std::optional<StreamTarget> streamTarget(const std::string& target);
+  // Subscribes a WebSocket client to it (may read the database); false if it is gone.
+  bool subscribe(const StreamTarget& target, std::shared_ptr<Subscriber> sub);
 
-  // A WebSocket upgrade, decided like a request to the route GET /ws/runs/{id}
-  // (the same cookie or token, the same guard): either `refused` (401, 403, 404)
-  // or the run to stream and a presence ticket that lists the asker as a
-  // watcher for as long as the transport keeps it.
+  // A WebSocket upgrade, decided like a request to its route (GET /ws/runs/{id}
+  // or GET /ws/studies/{id}; the same cookie or token, the same guard): either
+  // `refused` (401, 403, 404) or what to stream and, for a run, a presence
+  // ticket that lists the asker as a watcher for as long as the transport keeps it.
   struct StreamGrant {
     std::optional<Response> refused;
-    long long runId = 0;
+    StreamTarget target;
     std::shared_ptr<void> ticket;
   };
   StreamGrant authorizeStream(const Request& request) noexcept;
@@ -84,6 +97,7 @@ class Api {
  private:
   Response route(const Request& request, const std::string& path, const Query& query);
 
+  std::unique_ptr<StudyManager> studies_;
   ApiServices s_;
   Guard guard_;
   RequestPolicy policy_;

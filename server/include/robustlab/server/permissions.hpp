@@ -48,6 +48,8 @@ enum class Action {
   manage_users,    // users (admins: all; instructors: their class's students and observers)
   manage_classes,  // create classes
   read_audit,      // the audit log (admins: all; instructors: their class's rows)
+  run_study,       // start, cancel and delete a study (many runs on the server's cores)
+  read_study,      // list studies, read their progress and results
 };
 
 // Every action, in declaration order (tests walk them).
