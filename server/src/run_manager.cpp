@@ -13,14 +13,6 @@ namespace rl::server {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-namespace {
-
-json valuesJson(const std::array<double, lab::kMaxDof>& v, int count) {
-  return std::vector<double>(v.begin(), v.begin() + std::max(0, count));
-}
-
-}  // namespace
-
 BorrowedPlant::BorrowedPlant(std::unique_ptr<sim::Plant> plant, bool deferReset)
     : plant_(std::move(plant)),
       deferReset_(deferReset),

@@ -2,6 +2,7 @@
 // boundaries (bounds are inclusive), undefined and missing metrics, runs that
 // diverged or were stopped, relative bounds, signals and questions.
 #include "robustlab/exercises/grading.hpp"
+#include "robustlab/exercises/solve.hpp"
 
 #include <gtest/gtest.h>
 

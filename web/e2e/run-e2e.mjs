@@ -357,8 +357,10 @@ try {
     await kBox(page).fill('6');
     await kBox(page).press('Enter');
     await page.waitForTimeout(300);
+    // the run on screen before Start (the arm view's run): the new run's id is above it
+    const shown = await runId(page);
     await page.click('#start');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, run1);
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, shown);
     run2 = await runId(page);
     await waitStatus(page, 'completed');
     // change the set-up, then reopen the run from history
