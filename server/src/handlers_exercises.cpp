@@ -9,6 +9,7 @@
 #include "robustlab/db/exercises.hpp"
 #include "robustlab/hardware/backend.hpp"
 #include "robustlab/lab/output.hpp"
+#include "robustlab/server/access.hpp"
 #include "robustlab/server/exercise_service.hpp"
 
 #include <algorithm>
@@ -54,22 +55,36 @@ const exercises::Task& taskOf(const exercises::Exercise& e, RouteContext& ctx) {
   return *t;
 }
 
-// Who asks, as the exercises see them. Without accounts (a loopback labd) the
-// local user, who is their own instructor.
+// Who asks, as the exercises see them: the signed-in user (accounts), or the
+// local user of a single-user labd, who is their own instructor.
 struct Asker {
   long long userId = 0;
   std::string name = "local", displayName = "local user", className;
-  bool teaches = true;  // may see the class's grades, override, preview
+  bool teaches = true;  // instructors and admins: the grade table, overrides, preview
+  bool admin = true;
 };
 
 Asker askerOf(RouteContext& ctx) {
   Asker a;
-  if (ctx.may) a.teaches = ctx.may(Action::manage_users);
+  if (ctx.principal.signedIn()) {
+    a.userId = ctx.principal.id;
+    a.name = ctx.principal.name;
+    a.displayName = ctx.principal.displayName.empty() ? ctx.principal.name : ctx.principal.displayName;
+    a.className = ctx.principal.className;
+    a.admin = ctx.principal.role == db::Role::admin;
+    a.teaches = a.admin || ctx.principal.role == db::Role::instructor;
+  }
   return a;
 }
 
 void requireTeacher(RouteContext& ctx) {
   if (!askerOf(ctx).teaches) throw ApiError(403, "forbidden", "only an instructor may do this");
+}
+
+// The grades of `className` ("" : every submission, admins and the local user only).
+void requireClass(RouteContext& ctx, const std::string& className) {
+  requireTeacher(ctx);
+  ctx.requireOn(Action::grade_exercise, ResourceOwner{0, className, false});
 }
 
 bool lateNow(const exercises::Exercise& e, const std::string& at) { return !e.deadline.empty() && at > e.deadline; }
@@ -97,8 +112,8 @@ exercises::Grade gradeOf(ApiServices& svc, const exercises::Exercise& e, const e
 }
 
 // A finished run of the task, as the grader sees it; ApiError naming what is wrong otherwise.
-exercises::RunOutcome submittedRun(ApiServices& svc, const exercises::Exercise& e, const exercises::Task& t,
-                                   long long runId, std::vector<std::string>& notes) {
+exercises::RunOutcome submittedRun(ApiServices& svc, RouteContext& ctx, const exercises::Exercise& e,
+                                   const exercises::Task& t, long long runId, std::vector<std::string>& notes) {
   RunData d = runData(svc, runId, t.needsSeries());
   if (d.record.status == "running")
     throw ApiError(409, "conflict", "run " + std::to_string(runId) + " is still running; submit it when it has ended");
@@ -108,6 +123,8 @@ exercises::RunOutcome submittedRun(ApiServices& svc, const exercises::Exercise& 
                    "run " + std::to_string(runId) + " is not an attempt at task '" + t.id + "' of exercise '" + e.id +
                        "'; start runs for the task with POST /api/exercises/" + e.id + "/tasks/" + t.id + "/runs");
   if (attempt->exerciseHash != e.hash) notes.push_back("the exercise changed after this run started");
+  if (ctx.principal.signedIn() && d.record.ownerId != ctx.principal.id)
+    throw ApiError(403, "forbidden", "run " + std::to_string(runId) + " is not yours; submit a run you started for this task");
   std::shared_ptr<const lab::Recorder> series;
   if (t.needsSeries()) {
     if (d.live) series = std::shared_ptr<const lab::Recorder>(d.live, &d.live->recorder());
@@ -186,6 +203,12 @@ Response postExerciseRun(ApiServices& svc, RouteContext& ctx) {
     hooks = hardwareHooks(svc, ex);
   }
   meta.scenario = e.scenario;
+  // The attempt belongs to the student (and their class), like any run they start.
+  if (ctx.principal.signedIn()) {
+    meta.ownerId = ctx.principal.id;
+    meta.owner = ctx.principal.name;
+    meta.className = ctx.principal.className;
+  }
   std::shared_ptr<LiveRun> run;
   try {
     run = svc.runs.start(std::move(ex), std::move(meta), std::move(hooks));
@@ -220,7 +243,7 @@ Response postSubmission(ApiServices& svc, RouteContext& ctx) {
     if (!body["run"].is_number_integer() || body["run"].get<long long>() <= 0)
       throw ApiError(400, "wrong_type", "'run' must be a run id (a positive integer), got " + body["run"].dump());
     runId = body["run"].get<long long>();
-    outcome = submittedRun(svc, e, t, runId, notes);
+    outcome = submittedRun(svc, ctx, e, t, runId, notes);
   } else if (body.contains("run")) {
     throw ApiError(400, "bad_request", "task '" + t.id + "' asks questions only; leave 'run' out");
   }
@@ -258,7 +281,11 @@ Response listExerciseSubmissions(ApiServices& svc, RouteContext& ctx) {
   f.latestOnly = ctx.query.count("latest") && ctx.query.at("latest") != "0";
   if (!a.teaches) f.userId = a.userId;
   auto rows = db::listSubmissions(svc.db, f);
-  if (!a.teaches) std::erase_if(rows, [&](const db::Submission& s) { return s.student != a.name; });
+  // Students: their own; instructors: their class's (and their own); admins: all.
+  std::erase_if(rows, [&](const db::Submission& s) {
+    const bool own = s.userId == a.userId && s.student == a.name;
+    return !own && !(a.teaches && ctx.mayOn(Action::grade_exercise, ResourceOwner{s.userId, s.className, false}));
+  });
   json out = json::array();
   for (const auto& s : rows) out.push_back(s.json());
   return jsonResponse(200, {{"submissions", out}});
@@ -267,7 +294,8 @@ Response listExerciseSubmissions(ApiServices& svc, RouteContext& ctx) {
 Response getSubmission(ApiServices& svc, RouteContext& ctx) {
   const auto s = db::getSubmission(svc.db, ctx.idParam());
   const Asker a = askerOf(ctx);
-  if (!s || (!a.teaches && (s->userId != a.userId || s->student != a.name)))
+  const bool own = s && s->userId == a.userId && s->student == a.name;
+  if (!s || (!own && !(a.teaches && ctx.mayOn(Action::grade_exercise, ResourceOwner{s->userId, s->className, false}))))
     throw ApiError(404, "not_found", "there is no submission " + ctx.params.at("id"));
   return jsonResponse(200, s->json());
 }
@@ -277,6 +305,7 @@ Response patchSubmission(ApiServices& svc, RouteContext& ctx) {
   const long long id = ctx.idParam();
   const auto s = db::getSubmission(svc.db, id);
   if (!s) throw ApiError(404, "not_found", "there is no submission " + std::to_string(id));
+  ctx.requireOn(Action::grade_exercise, ResourceOwner{s->userId, s->className, false});
   const json body = parseBody(ctx.req.body);
   checkKeys(body, {"points", "comment"});
   if (!body.contains("points")) throw ApiError(400, "bad_request", "give 'points' (a number, or null to remove the override)");
@@ -308,6 +337,7 @@ Response postRegrade(ApiServices& svc, RouteContext& ctx) {
   int regraded = 0, unchanged = 0;
   json skipped = json::array();
   for (const auto& s : db::listSubmissions(svc.db, f)) {
+    if (!ctx.mayOn(Action::grade_exercise, ResourceOwner{s.userId, s.className, false})) continue;
     if (!all && s.exerciseHash == e.hash) {
       ++unchanged;
       continue;
@@ -377,6 +407,11 @@ struct GradeTable {
 
 // `className` "" : every submission (the local user's lab without accounts).
 GradeTable gradeTable(ApiServices& svc, const std::string& className, const std::string& exerciseFilter) {
+  // With accounts, every student of the class has a row, submitted or not.
+  std::vector<db::User> members;
+  if (svc.access && !className.empty())
+    for (auto& u : svc.access->accounts.listUsers(className))
+      if (u.role == db::Role::student) members.push_back(std::move(u));
   GradeTable g;
   for (const auto& e : service(svc).library().all())
     if (exerciseFilter.empty() || e.id == exerciseFilter) g.exercises.push_back(&e);
@@ -385,6 +420,10 @@ GradeTable gradeTable(ApiServices& svc, const std::string& className, const std:
   f.exercise = exerciseFilter;
   if (!className.empty()) f.className = className;
   std::map<std::pair<long long, std::string>, std::size_t> index;
+  for (const auto& u : members) {
+    index.emplace(std::make_pair(u.id, u.name), g.rows.size());
+    g.rows.push_back({u.id, u.name, u.displayName.empty() ? u.name : u.displayName, u.className, {}});
+  }
   for (const auto& s : db::listSubmissions(svc.db, f)) {
     const auto key = std::make_pair(s.userId, s.student);
     auto it = index.find(key);
@@ -411,8 +450,8 @@ std::string csvField(const std::string& s) {
 }  // namespace
 
 Response getClassGrades(ApiServices& svc, RouteContext& ctx) {
-  requireTeacher(ctx);
   const std::string cls = ctx.params.at("class");
+  requireClass(ctx, cls == "-" ? "" : cls);
   const std::string ex = ctx.query.count("exercise") ? ctx.query.at("exercise") : "";
   const auto g = gradeTable(svc, cls == "-" ? "" : cls, ex);
   json exs = json::array();
@@ -436,8 +475,8 @@ Response getClassGrades(ApiServices& svc, RouteContext& ctx) {
 // Columns a gradebook imports: the user's login name first (Moodle's "username",
 // Canvas's "SIS Login ID"), then one column of points per task and a total.
 Response getClassGradesCsv(ApiServices& svc, RouteContext& ctx) {
-  requireTeacher(ctx);
   const std::string cls = ctx.params.at("class");
+  requireClass(ctx, cls == "-" ? "" : cls);
   const std::string ex = ctx.query.count("exercise") ? ctx.query.at("exercise") : "";
   const auto g = gradeTable(svc, cls == "-" ? "" : cls, ex);
   std::ostringstream os;

@@ -47,6 +47,8 @@ const std::array kTable = {
   // their results are the lab's, readable by everyone signed in.
   Row{Action::run_study,      {{{any}, {any}, {none}, {none}, {none}}}, "run, cancel or delete studies"},
   Row{Action::read_study,     {{{any}, {any}, {any}, {any}, {none}}}, "read studies"},
+  Row{Action::submit_exercise, {{{any}, {any}, {own}, {none}, {none}}}, "submit exercises"},
+  Row{Action::grade_exercise, {{{any}, {cls}, {none}, {none}, {none}}}, "see or change the grades of this class"},
 };
 // clang-format on
 
@@ -55,6 +57,7 @@ constexpr std::array kActions = {
     Action::delete_run,   Action::share_run,     Action::start_hardware, Action::read_hardware, Action::estop,
     Action::watch_camera, Action::read_bookings, Action::book_hardware, Action::manage_slots,  Action::own_account,
     Action::manage_users, Action::manage_classes, Action::read_audit,   Action::run_study,      Action::read_study,
+    Action::submit_exercise, Action::grade_exercise,
 };
 static_assert(kActions.size() == kTable.size(), "every action has one row");
 
@@ -123,6 +126,8 @@ std::string_view actionName(Action a) {
     case Action::manage_users: return "manage_users";
     case Action::manage_classes: return "manage_classes";
     case Action::read_audit: return "read_audit";
+    case Action::submit_exercise: return "submit_exercise";
+    case Action::grade_exercise: return "grade_exercise";
   }
   return "?";
 }

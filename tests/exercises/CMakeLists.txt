@@ -15,6 +15,10 @@ endforeach()
 robustlab_test(test_exercises_api SOURCES test_exercises_api.cpp LIBS robustlab_server)
 target_compile_definitions(test_exercises_api PRIVATE LABD_PATH="$<TARGET_FILE:labd>")
 add_dependencies(test_exercises_api labd)
+# The same with accounts: students submit their own runs, instructors grade their class.
+robustlab_test(test_exercises_accounts SOURCES test_exercises_accounts.cpp LIBS robustlab_server)
+target_compile_definitions(test_exercises_accounts PRIVATE LABD_PATH="$<TARGET_FILE:labd>")
+add_dependencies(test_exercises_accounts labd)
 # Issue 12's flow in Debian's headless Chromium against a real labd: exercise 3 opened,
 # run, submitted and graded on the page; the grade table and its CSV (web/e2e/run-exercises-e2e.mjs).
 if(ROBUSTLAB_NPM AND EXISTS ${CMAKE_SOURCE_DIR}/web/package.json AND TARGET labd)

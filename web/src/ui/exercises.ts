@@ -40,6 +40,11 @@ import { clear, confirmDialog, h, toast } from './dom';
 
 const enc = encodeURIComponent;
 
+type Me = { mode: string; user: { role: string; class: string | null } | null } | null;
+const whoAmI = (): Promise<Me> => call<NonNullable<Me>>('GET', '/api/me').catch(() => null);
+/** Instructors, admins and the local user of a single-user labd see the preview and grades. */
+const teaches = (me: Me) => !me || me.mode === 'single-user' || me.user?.role === 'admin' || me.user?.role === 'instructor';
+
 function mathHtml(tex: string, display: boolean): string {
   try {
     return katex.renderToString(tex, { displayMode: display, throwOnError: false, output: 'htmlAndMathml' });
@@ -312,12 +317,19 @@ export class ExercisesView {
   }
 
   private async showList(seq: number): Promise<void> {
-    const { exercises } = await call<{ exercises: ExerciseSummary[] }>('GET', '/api/exercises');
+    const [{ exercises }, me] = await Promise.all([
+      call<{ exercises: ExerciseSummary[] }>('GET', '/api/exercises'),
+      whoAmI(),
+    ]);
     if (seq !== this.seq) return;
     const courses = [...new Set(exercises.map((e) => e.course))];
+    // The grade table: the local user's (every submission), an admin's, or an instructor's class.
+    const role = me?.user?.role;
+    const gradeClass = !me || me.mode === 'single-user' || role === 'admin' ? '-' : role === 'instructor' && me.user?.class ? me.user.class : null;
     clear(
       this.el,
-      h('div', { class: 'toolbar card' }, h('strong', null, 'Exercises'), h('span', { class: 'spacer' }), h('a', { href: '#/exercises/class/-', class: 'btn btn-sm', id: 'ex-class-link' }, 'grade table')),
+      h('div', { class: 'toolbar card' }, h('strong', null, 'Exercises'), h('span', { class: 'spacer' }),
+        gradeClass ? h('a', { href: `#/exercises/class/${enc(gradeClass)}`, class: 'btn btn-sm', id: 'ex-class-link' }, gradeClass === '-' ? 'grade table' : `grade table of ${gradeClass}`) : null),
       courses.map((c) =>
         h(
           'section',
@@ -332,7 +344,7 @@ export class ExercisesView {
   }
 
   private async showExercise(seq: number, id: string): Promise<void> {
-    const ex = await call<ExerciseDetail>('GET', `/api/exercises/${enc(id)}`);
+    const [ex, me] = await Promise.all([call<ExerciseDetail>('GET', `/api/exercises/${enc(id)}`), whoAmI()]);
     if (seq !== this.seq) return;
     const preview = h('div', { class: 'ex-preview' });
     const previewBtn = h('button', { type: 'button', class: 'btn btn-sm', 'data-action': 'preview' }, 'preview the reference solutions');
@@ -353,7 +365,7 @@ export class ExercisesView {
     });
     clear(
       this.el,
-      h('div', { class: 'toolbar card' }, h('a', { href: '#/exercises', class: 'btn btn-sm' }, '‹ exercises'), h('span', { class: 'spacer' }), previewBtn),
+      h('div', { class: 'toolbar card' }, h('a', { href: '#/exercises', class: 'btn btn-sm' }, '‹ exercises'), h('span', { class: 'spacer' }), teaches(me) ? previewBtn : null),
       h(
         'article',
         { class: 'card ex-exercise', 'data-exercise': ex.id },

@@ -50,6 +50,8 @@ enum class Action {
   read_audit,      // the audit log (admins: all; instructors: their class's rows)
   run_study,       // start, cancel and delete a study (many runs on the server's cores)
   read_study,      // list studies, read their progress and results
+  submit_exercise, // start attempts at an exercise's tasks and submit them (one's own runs)
+  grade_exercise,  // the grade table, overrides, regrading, the reference preview (instructors: their class)
 };
 
 // Every action, in declaration order (tests walk them).
