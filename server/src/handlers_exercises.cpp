@@ -82,8 +82,10 @@ void requireTeacher(RouteContext& ctx) {
 }
 
 // The grades of `className` ("" : every submission, admins and the local user only).
-void requireClass(RouteContext& ctx, const std::string& className) {
+void requireClass(ApiServices& svc, RouteContext& ctx, const std::string& className) {
   requireTeacher(ctx);
+  if (svc.access && !className.empty() && !svc.access->accounts.findClass(className))
+    throw ApiError(404, "not_found", "there is no class '" + className + "'");
   ctx.requireOn(Action::grade_exercise, ResourceOwner{0, className, false});
 }
 
@@ -451,7 +453,7 @@ std::string csvField(const std::string& s) {
 
 Response getClassGrades(ApiServices& svc, RouteContext& ctx) {
   const std::string cls = ctx.params.at("class");
-  requireClass(ctx, cls == "-" ? "" : cls);
+  requireClass(svc, ctx, cls == "-" ? "" : cls);
   const std::string ex = ctx.query.count("exercise") ? ctx.query.at("exercise") : "";
   const auto g = gradeTable(svc, cls == "-" ? "" : cls, ex);
   json exs = json::array();
@@ -476,7 +478,7 @@ Response getClassGrades(ApiServices& svc, RouteContext& ctx) {
 // Canvas's "SIS Login ID"), then one column of points per task and a total.
 Response getClassGradesCsv(ApiServices& svc, RouteContext& ctx) {
   const std::string cls = ctx.params.at("class");
-  requireClass(ctx, cls == "-" ? "" : cls);
+  requireClass(svc, ctx, cls == "-" ? "" : cls);
   const std::string ex = ctx.query.count("exercise") ? ctx.query.at("exercise") : "";
   const auto g = gradeTable(svc, cls == "-" ? "" : cls, ex);
   std::ostringstream os;

@@ -67,6 +67,8 @@ bool expected(Action a, Who w, const Rel* r) {
     case Action::manage_users: return any(true, cls, false, false);
     case Action::manage_classes: return any(true, false, false, false);
     case Action::read_audit: return any(true, true, false, false);
+    case Action::submit_exercise: return any(true, true, own, false);
+    case Action::grade_exercise: return any(true, cls, false, false);
   }
   return false;
 }
