@@ -110,7 +110,9 @@ void RouteContext::requireOn(Action action, const ResourceOwner& owner) const {
 Api::Api(const lab::ScenarioLibrary& library, RunManager& runs, db::Database& db, std::filesystem::path webDir,
          hw::HardwareBackend* hardware)
     : studies_(std::make_unique<StudyManager>(library, db)),
-      s_{library, runs, db, std::move(webDir), hardware, nullptr, studies_.get()} {}
+      s_{library, runs, db, std::move(webDir), hardware} {
+  s_.studies = studies_.get();
+}
 
 Api::~Api() = default;
 

@@ -93,23 +93,6 @@ class LimitedPlant final : public sim::Plant {
   std::array<sim::PlantEvent, 32> events_{};
   std::size_t head_ = 0, tail_ = 0;
 };
-    }
-    return r;
-  }
-  double time() const override { return arm_->time(); }
-  const sim::Vec& q() const override { return arm_->q(); }
-  const sim::Vec& qd() const override { return arm_->qd(); }
-  const sim::Vec& appliedTorque() const override { return arm_->appliedTorque(); }
-  const sim::Vec& torqueLimit() const override { return arm_->torqueLimit(); }
-  const sim::Vec& contactForce() const override { return arm_->contactForce(); }
-  bool measuresItself() const override { return arm_->measuresItself(); }
-
- private:
-  std::unique_ptr<sim::Plant> arm_;
-  HardwareLimits limits_;
-  sim::CommandKind command_;
-  sim::Vec cmd_;
-};
 
 std::string hhmm(double t) { return db::isoFromUnix(t).substr(11, 5) + " UTC"; }
 

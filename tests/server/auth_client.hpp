@@ -87,21 +87,30 @@ inline void makeUsers(const std::filesystem::path& db,
 }
 
 // A WebSocket upgrade with credentials: the HTTP status of the handshake's
-// answer (101 when accepted).
+// answer (101 when accepted). The handshake is sent as plain HTTP and the
+// answer read as such: Beast's websocket handshake leaves its response at 200
+// when the server declines.
 inline int upgradeStatus(unsigned short port, const std::string& target, const Creds& c = {}) {
   net::io_context ioc;
-  websocket::stream<beast::tcp_stream> ws(ioc);
-  beast::get_lowest_layer(ws).expires_after(std::chrono::seconds(20));
-  beast::get_lowest_layer(ws).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
-  ws.set_option(websocket::stream_base::decorator([c](websocket::request_type& r) {
-    if (!c.cookie.empty()) r.set(http::field::cookie, c.cookie);
-    if (!c.bearer.empty()) r.set(http::field::authorization, "Bearer " + c.bearer);
-  }));
-  websocket::response_type res;
+  beast::tcp_stream stream(ioc);
+  stream.expires_after(std::chrono::seconds(20));
+  stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+  http::request<http::empty_body> req{http::verb::get, target, 11};
+  req.set(http::field::host, "127.0.0.1:" + std::to_string(port));
+  req.set(http::field::connection, "Upgrade");
+  req.set(http::field::upgrade, "websocket");
+  req.set(http::field::sec_websocket_version, "13");
+  req.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+  if (!c.cookie.empty()) req.set(http::field::cookie, c.cookie);
+  if (!c.bearer.empty()) req.set(http::field::authorization, "Bearer " + c.bearer);
+  http::write(stream, req);
+  beast::flat_buffer buf;
+  http::response_parser<http::string_body> parser;
   beast::error_code ec;
-  ws.handshake(res, "127.0.0.1:" + std::to_string(port), target, ec);
-  const int status = static_cast<int>(res.result_int());
-  if (!ec) ws.close(websocket::close_code::normal, ec);
+  http::read_header(stream, buf, parser, ec);
+  if (ec) return -1;
+  const int status = static_cast<int>(parser.get().result_int());
+  stream.socket().shutdown(tcp::socket::shutdown_both, ec);
   return status;
 }
 

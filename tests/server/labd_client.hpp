@@ -68,7 +68,8 @@ class Labd {
     char line[512];
     while (std::fgets(line, sizeof line, out_)) {
       const std::string s(line);
-      const auto p = s.find("://127.0.0.1:");  // http or https
+      // Only the listening line: others name URLs too (the camera labd relays).
+      const auto p = s.rfind("RobustLab listening on ", 0) == 0 ? s.find("://127.0.0.1:") : std::string::npos;  // http or https
       if (p != std::string::npos) {
         port_ = static_cast<unsigned short>(std::stoi(s.substr(p + 13)));
         break;

@@ -341,7 +341,8 @@ TEST(LabdMemory, TheRunCapHoldsUnderConcurrentStarts) {
   EXPECT_EQ(refused.load(), 24);
   EXPECT_EQ(other.load(), 0);
   EXPECT_LE(get(p, "/api/health").j().value("runs_active", 99), 16);
-  for (const auto& r : get(p, "/api/runs?limit=100").j()["runs"])
+  const json listing = get(p, "/api/runs?limit=100").j();
+  for (const auto& r : listing["runs"])
     post(p, "/api/runs/" + std::to_string(r["id"].get<long long>()) + "/stop", json::object());
 }
 

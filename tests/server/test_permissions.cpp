@@ -69,6 +69,8 @@ bool expected(Action a, Who w, const Rel* r) {
     case Action::read_audit: return any(true, true, false, false);
     case Action::submit_exercise: return any(true, true, own, false);
     case Action::grade_exercise: return any(true, cls, false, false);
+    case Action::run_study: return any(true, true, false, false);
+    case Action::read_study: return any(true, true, true, true);
   }
   return false;
 }
@@ -298,7 +300,8 @@ TEST_F(Walk, ListingsShowOnlyWhatTheAskerMayRead) {
     std::set<long long> out;
     auto r = send(port(), "GET", "/api/runs?limit=500" + q, creds_[w]);
     EXPECT_EQ(r.status, 200) << r.body;
-    for (const auto& run : r.j()["runs"]) out.insert(run["id"].get<long long>());
+    const json listing = r.j();  // (a range-for over r.j()["runs"] would read a destroyed temporary)
+    for (const auto& run : listing["runs"]) out.insert(run["id"].get<long long>());
     return out;
   };
   const auto forAlice = ids(alice);
