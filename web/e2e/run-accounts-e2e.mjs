@@ -213,7 +213,11 @@ try {
   await step('the watcher presses the emergency stop: torque off, alice\'s run ends, the audit log names bob', async () => {
     await bob.waitForFunction(() => !document.querySelector('#estop')?.disabled);
     await bob.click('#estop');
-    await alice.waitForSelector('#runbar .badge[data-status="stopped"], #runbar .badge[data-status="failed"]', { timeout: 30000 });
+    await alice.waitForSelector('#runbar .badge[data-status="estopped"]', { timeout: 30000 });
+    const run = JSON.parse((await apiFrom(alice, 'GET', `/api/runs/${runId}`)).body);
+    assert(/emergency stop by bob/.test(run.end?.cause ?? run.cause ?? ''), `the run's cause does not name bob: ${JSON.stringify(run.end ?? run.cause)}`);
+    const arm = JSON.parse((await apiFrom(alice, 'GET', '/api/hardware')).body);
+    assert(arm.torque_off === true, `torque not read back off after the e-stop: ${JSON.stringify(arm.torque_off)}`);
     await teach.goto(`${base}/#/audit`);
     await teach.waitForSelector('#audit-table tr[data-action="estop"]');
     const row = await teach.textContent('#audit-table tr[data-action="estop"]');

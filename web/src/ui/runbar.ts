@@ -90,8 +90,9 @@ export class RunBar {
 
   render(s: RunBarState): void {
     this.startBtn.disabled = s.running || !!s.blocked;
-    this.stopBtn.disabled = !s.running;
-    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.canRunAgain, s.canSimBeside, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
+    // Refused to this user (another's run): disabled on every render, not only when the key changes.
+    this.stopBtn.disabled = !s.running || !!s.stopRefused;
+    const key = JSON.stringify([s.id, s.status, s.running, s.blocked, s.stopRefused, s.canRunAgain, s.canSimBeside, s.cause, s.summary?.mode, s.summary?.speed, s.summary?.backend, s.summary?.scenario]);
     if (key === this.lastKey) {
       if (s.id !== null) this.tick(s.t, s.duration, s.status, s.readout);
       return;
