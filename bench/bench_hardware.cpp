@@ -14,6 +14,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+
 using namespace rl::hw;
 
 namespace {
@@ -57,7 +59,15 @@ static void BM_BusCycle(benchmark::State& st) {
   Bus bus(port);
   bus.config().returnDelay = rd * 1e-6;
   int k = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : st) cycle(bus, k++);
+  const double perCycle =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / static_cast<double>(st.iterations());
+  // The byte floor: what the wire needs at this rate (10 bits a byte) plus each reply's return delay.
+  // SYNC_WRITE of 3 goals: 17 bytes; per servo a READ of 6 bytes: 8 bytes out, 12 back.
+  const double floor = (17 + 3 * (8 + 12)) * 10.0 / bps + 3 * rd * 1e-6;
+  st.counters["floor_ms"] = floor * 1e3;
+  st.counters["x_floor"] = perCycle / floor;
   st.counters["failures"] = static_cast<double>(bus.stats().failures);
   st.counters["retries"] = static_cast<double>(bus.stats().retries);
 }

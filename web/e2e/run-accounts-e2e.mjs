@@ -235,6 +235,19 @@ try {
     await bob.waitForFunction(() => document.querySelector('#backend-hardware') && !document.querySelector('#backend-hardware').disabled, null, { timeout: 20000 });
   });
 
+  await step('studies: a student may read them but not run one (the button says why); the instructor may', async () => {
+    await bob.goto(`${base}/#/studies`);
+    await bob.waitForSelector('#study-start');
+    assert(await bob.isDisabled('#study-start'), 'a student can start a study');
+    const why = (await bob.textContent('#study-refused')) ?? '';
+    assert(/stud/i.test(why), `no reason shown: "${why}"`);
+    const r = await apiFrom(bob, 'POST', '/api/studies', {});
+    assert(r.status === 403, `a student's study: ${r.status} ${r.body}`);
+    await teach.goto(`${base}/#/studies`);
+    await teach.waitForSelector('#study-start');
+    assert(await teach.isEnabled('#study-start'), 'the instructor cannot start a study');
+  });
+
   await step('sign out ends the session', async () => {
     await alice.click('#signout');
     await alice.waitForSelector('#signin-form:visible');

@@ -7,6 +7,7 @@ import { fmtDate } from '../lib/format';
 import { EXAMPLE_STUDY, type StudyRunDetail, type StudySummary } from '../lib/studies';
 import { studyApi } from '../lib/studyapi';
 import { navigate, type RouteMatch, type ViewModule } from '../app/router';
+import { session } from '../app/session';
 import { clear, h, toast } from './dom';
 import { StudyDetail, studyBadge } from './studydetail';
 
@@ -17,6 +18,7 @@ export class StudyView {
   private replaceIn = h('input', { type: 'checkbox', id: 'study-replace' });
   private startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'study-start' }, 'Run study');
   private errorEl = h('p', { class: 'error', id: 'study-error', role: 'alert', hidden: true });
+  private refusedEl = h('p', { class: 'hint muted', id: 'study-refused', hidden: true });
   private home: HTMLElement;
   private detail = new StudyDetail();
   /** "Use these gains": opens the run set-up with the whole gain set of a run of the study */
@@ -42,6 +44,7 @@ export class StudyView {
         ),
         this.jsonIn,
         h('div', { class: 'actions' }, this.startBtn, h('label', { class: 'hint' }, this.replaceIn, ' discard the stored results of a study with the same id')),
+        this.refusedEl,
         this.errorEl,
       ),
       h('section', { class: 'card' }, h('div', { class: 'study-list-head' }, h('h2', { class: 'sec-title' }, 'Studies'), refresh), this.listEl),
@@ -52,6 +55,12 @@ export class StudyView {
   }
 
   async show(m: RouteMatch): Promise<void> {
+    // Studies use the server's cores: who may run them is the server's permission table.
+    const refused = session.refusal('run_study');
+    this.startBtn.disabled = !!refused;
+    this.startBtn.title = refused ?? 'Run the study on the server';
+    this.refusedEl.textContent = refused ?? '';
+    this.refusedEl.hidden = !refused;
     const id = Number(m.parts[0]);
     if (id > 0) {
       this.home.hidden = true;
