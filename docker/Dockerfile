@@ -71,7 +71,8 @@ RUN set -eu; s=/stage/opt/robustlab; \
     cp build/bin/labd build/bin/labctl "$s/bin/"; \
     cp -r scenarios robots "$s/"; \
     cp -r hardware/config "$s/hardware/"; \
-    if [ -d exercises ]; then cp -r exercises "$s/"; fi
+    if [ -d exercises ]; then cp -r exercises "$s/"; fi; \
+    if [ -d studies ]; then mkdir -p "$s/studies"; cp studies/*.json "$s/studies/"; fi
 
 # ---------------------------------------------------------------------------------------------
 # The runtime image: the shared libraries, labd, labctl, the dashboard and the data; no tool chain.

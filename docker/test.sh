@@ -426,6 +426,28 @@ done
 samples=$(jq -r '.samples // 0' "$tmp/body" 2>/dev/null || echo 0)
 check "the fast run ends completed and stored ($status, stored $stored, $samples samples, metrics: $(jq -c '[.metrics[]?.name]' "$tmp/body" 2>/dev/null))" \
   bash -c '[[ $0 == completed && $1 == true && $2 -gt 0 ]]' "$status" "$stored" "$samples"
+if [[ -d exercises ]]; then
+  want_ex=$(find exercises -mindepth 1 -maxdepth 1 -type d -name '[0-9]*' | wc -l)
+  code=$(http GET /api/exercises)
+  got_ex=$(jq '.exercises | length' "$tmp/body" 2>/dev/null || echo 0)
+  check "GET /api/exercises: $code, $got_ex exercises served (the repository has $want_ex)" test "$code" = 200 -a "$got_ex" -eq "$want_ex"
+fi
+if [[ -f studies/ch2-smc-grid.json ]]; then
+  check "ships the example studies" in_image test -f /opt/robustlab/studies/ch2-smc-grid.json
+  small=$(jq -c '.id = "docker-test" | .design.gains.k.steps = 2 | .design.gains.W.steps = 2' studies/ch2-smc-grid.json)
+  code=$(http POST /api/studies "$small")
+  sid=$(jq -r '.id // .study // empty' "$tmp/body" 2>/dev/null || true)
+  sstatus="" sdone=0
+  for _ in $(seq 240); do
+    [[ -n $sid ]] || break
+    [[ $(http GET "/api/studies/$sid") == 200 ]] || break
+    sstatus=$(jq -r .status "$tmp/body") sdone=$(jq -r '.done // 0' "$tmp/body")
+    [[ $sstatus == complete ]] && break
+    sleep 0.5
+  done
+  check "POST /api/studies (ch2-smc-grid on a 2 × 2 grid): $code, study ${sid:-?} ends $sstatus with $sdone runs" \
+    bash -c '[[ $0 == 202 && $1 == complete && $2 -eq 4 ]]' "$code" "$sstatus" "$sdone"
+fi
 code=$(http GET /)
 cp "$tmp/body" "$tmp/index.html"
 script=$(grep -o 'src="\.\{0,1\}/assets/[^"]*\.js"' "$tmp/index.html" | head -1 | sed 's/^src="\.\{0,1\}//; s/"$//' || true)
