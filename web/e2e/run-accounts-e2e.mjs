@@ -248,6 +248,33 @@ try {
     assert(await teach.isEnabled('#study-start'), 'the instructor cannot start a study');
   });
 
+  await step('exercises: bob signs in, runs exercise 3 and submits; the grade is his; the instructor sees it in the class table and its CSV', async () => {
+    await bob.goto(`${base}/#/exercises/03-robustness`);
+    const task = bob.locator('[data-task="tune"]');
+    await task.locator('input[data-param="c1"]').waitFor();
+    for (const [name, v] of Object.entries({ c1: 6, c2: 6, W: 60 })) await task.locator(`input[data-param="${name}"]`).fill(String(v));
+    await task.locator('input[type=radio][value="1"]').check();
+    await task.locator('[data-action=run]').click();
+    await task.locator('[data-action=run]:not([disabled])').waitFor({ timeout: 120000 });
+    await task.locator('.ex-status[data-run]').waitFor({ timeout: 120000 });
+    const run = Number(await task.locator('.ex-status').getAttribute('data-run'));
+    const owner = JSON.parse((await apiFrom(bob, 'GET', `/api/runs/${run}`)).body).owner;
+    assert(owner === 'bob', `the attempt's run belongs to ${owner}`);
+    await task.locator('[data-action=submit]:not([disabled])').click();
+    await task.locator('.grade[data-submission] [data-grade="passed"]').waitFor({ timeout: 60000 });
+    // alice may not submit bob's run
+    const steal = await apiFrom(alice, 'POST', '/api/exercises/03-robustness/tasks/tune/submissions', { run });
+    assert(steal.status === 403 || steal.status === 400, `alice submitted bob's run: ${steal.status} ${steal.body}`);
+    await teach.goto(`${base}/#/exercises/class/ctrl101`);
+    const cell = teach.locator('[data-student="bob"] [data-cell="03-robustness/tune"]');
+    await cell.waitFor({ timeout: 20000 });
+    assert((await cell.getAttribute('class')).includes('passed'), `bob's cell: ${await cell.getAttribute('class')}`);
+    const csv = (await apiFrom(teach, 'GET', '/api/classes/ctrl101/grades.csv')).body;
+    assert(csv.split('\r\n').some((l) => l.startsWith('bob,')), `bob is not in the CSV: ${csv.slice(0, 300)}`);
+    const refused = await apiFrom(bob, 'GET', '/api/classes/ctrl101/grades');
+    assert(refused.status === 403, `a student read the class's grades: ${refused.status}`);
+  });
+
   await step('sign out ends the session', async () => {
     await alice.click('#signout');
     await alice.waitForSelector('#signin-form:visible');
