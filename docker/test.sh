@@ -460,7 +460,10 @@ fi
 backup=/var/lib/robustlab/backup-test.db
 if in_image sqlite3 "$db" ".backup $backup" 2>"$tmp/err"; then
   answer=$(in_image sqlite3 "$backup" 'PRAGMA integrity_check; SELECT count(*) FROM runs;' 2>&1 | tr '\n' ' ')
-  check "sqlite3 .backup of the live database: integrity and runs ($answer)" test "$answer" = "ok 1 "
+  live=$(in_image sqlite3 "$db" 'SELECT count(*) FROM runs;' 2>&1)
+  # every run so far (the student's, the fast run, the study's stored best runs) is in the copy
+  check "sqlite3 .backup of the live database: integrity and runs ($answer; the live database has $live)" \
+    test "$answer" = "ok $live "
   in_image rm -f "$backup"
 else
   bad "sqlite3 .backup of the live database ($(cat "$tmp/err"))"
