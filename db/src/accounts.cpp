@@ -2,23 +2,14 @@
 
 #include "robustlab/db/credentials.hpp"
 #include "robustlab/db/sqlite.hpp"
+#include "user_row.hpp"
 
 namespace rl::db {
 
 namespace {
 
-constexpr const char* kUserColumns = "id, name, display_name, role, COALESCE(class, ''), created_at";
-
-User readUser(Stmt& s) {
-  User u;
-  u.id = s.i64(0);
-  u.name = s.text(1);
-  u.displayName = s.text(2);
-  u.role = parseRole(s.text(3)).value_or(Role::observer);
-  u.className = s.text(4);
-  u.createdAt = s.text(5);
-  return u;
-}
+using detail::kUserColumns;
+using detail::readUser;
 
 AccountError badInput(const std::string& what) { return AccountError(AccountError::Kind::bad_input, what); }
 

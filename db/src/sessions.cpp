@@ -2,6 +2,7 @@
 
 #include "robustlab/db/credentials.hpp"
 #include "robustlab/db/sqlite.hpp"
+#include "user_row.hpp"
 
 #include <chrono>
 
@@ -12,17 +13,10 @@ namespace {
 constexpr double kTouchEvery = 60;  // s between writes of a session's last use
 
 std::optional<User> userOf(sqlite3* db, long long id) {
-  Stmt s(db, "SELECT id, name, display_name, role, COALESCE(class, ''), created_at FROM users WHERE id = ?");
+  Stmt s(db, std::string("SELECT ") + detail::kUserColumns + " FROM users WHERE id = ?");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
-  User u;
-  u.id = s.i64(0);
-  u.name = s.text(1);
-  u.displayName = s.text(2);
-  u.role = parseRole(s.text(3)).value_or(Role::observer);
-  u.className = s.text(4);
-  u.createdAt = s.text(5);
-  return u;
+  return detail::readUser(s);
 }
 
 bool plausibleSecret(const std::string& s) {

@@ -164,16 +164,7 @@ std::size_t ArmPlant::pollEvents(std::span<sim::PlantEvent> out) noexcept {
   if (n > kEventCap && polled_ < n - kEventCap) polled_ = n - kEventCap;  // overwritten: lost
   std::size_t k = 0;
   while (polled_ < n && k < out.size()) {
-    const ArmEvent& e = events_[polled_ % kEventCap];
-    sim::PlantEvent& p = out[k++];
-    p.t = e.t;
-    p.safety = isSafetyEvent(e.kind);
-    p.type = toString(e.kind);
-    p.joint = e.joint;
-    p.value = e.value;
-    p.limit = e.limit;
-    p.duration = e.duration;
-    p.detail = e.kind == EventKind::saturation ? saturationText(e.what) : "";
+    out[k++] = toPlantEvent(events_[polled_ % kEventCap]);
     ++polled_;
   }
   logLock_.clear(std::memory_order_release);

@@ -81,6 +81,19 @@ const char* saturationText(std::uint8_t m) {
   return texts[m & 7];
 }
 
+sim::PlantEvent toPlantEvent(const ArmEvent& e) noexcept {
+  sim::PlantEvent p;
+  p.t = e.t;
+  p.safety = isSafetyEvent(e.kind);
+  p.type = toString(e.kind);
+  p.joint = e.joint;
+  p.value = e.value;
+  p.limit = e.limit;
+  p.duration = e.duration;
+  p.detail = e.kind == EventKind::saturation ? saturationText(e.what) : "";
+  return p;
+}
+
 const char* toString(ArmPhase p) {
   switch (p) {
     case ArmPhase::idle: return "idle";

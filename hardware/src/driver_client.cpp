@@ -155,16 +155,7 @@ class DriverPlant final : public HardwarePlant {
   std::size_t pollEvents(std::span<sim::PlantEvent> out) noexcept override {
     std::size_t k = 0;
     while (polled_ < received_ && k < out.size()) {
-      const ArmEvent& e = events_[polled_++ % events_.size()];
-      sim::PlantEvent& p = out[k++];
-      p.t = e.t;
-      p.safety = isSafetyEvent(e.kind);
-      p.type = toString(e.kind);
-      p.joint = e.joint;
-      p.value = e.value;
-      p.limit = e.limit;
-      p.duration = e.duration;
-      p.detail = e.kind == EventKind::saturation ? saturationText(e.what) : "";
+      out[k++] = toPlantEvent(events_[polled_++ % events_.size()]);
     }
     return k;
   }

@@ -128,6 +128,9 @@ struct ArmEvent {
   std::uint8_t what = 0;  // saturation: mask of saturated::*
 };
 
+// The event as the run loop collects it (sim::PlantEvent; static texts, no allocation).
+sim::PlantEvent toPlantEvent(const ArmEvent& e) noexcept;
+
 struct BusHealth {
   double lastCycle = 0, meanCycle = 0, maxCycle = 0;  // s, write (incl. its wire time) + reads
   long long cycles = 0, overruns = 0;
