@@ -130,6 +130,7 @@ std::vector<Submission> listSubmissions(Database& db, const SubmissionFilter& f)
   if (!f.task.empty()) where += " AND task=?2";
   if (f.userId) where += " AND user_id=?3";
   if (f.className) where += " AND class=?4 COLLATE NOCASE";
+  if (f.runId) where += " AND run_id=?5";
   std::string sql = std::string("SELECT ") + kColumns + " FROM exercise_submissions" + where;
   if (f.latestOnly)
     sql += " AND id IN (SELECT max(id) FROM exercise_submissions GROUP BY exercise, task, user_id, student)";
@@ -140,6 +141,7 @@ std::vector<Submission> listSubmissions(Database& db, const SubmissionFilter& f)
     if (!f.task.empty()) s.bind(2, f.task);
     if (f.userId) s.bind(3, *f.userId);
     if (f.className) s.bind(4, *f.className);
+    if (f.runId) s.bind(5, *f.runId);
     std::vector<Submission> out;
     while (s.step()) out.push_back(rowOf(s));
     return out;

@@ -3,7 +3,9 @@
 #include "handler_util.hpp"
 #include "handlers.hpp"
 
+#include "robustlab/db/exercises.hpp"
 #include "robustlab/db/history.hpp"
+#include "robustlab/server/exercise_service.hpp"
 #include "robustlab/server/mat_export.hpp"
 #include "robustlab/server/pdf.hpp"
 #include "robustlab/server/report.hpp"
@@ -25,12 +27,65 @@ ReportOptions reportOptions(const RouteContext& ctx) {
   return opt;
 }
 
-// The run's detail for a report: the record plus its tags and notes.
+// "Title (id)", or the id alone when the title is not known.
+std::string titled(const std::string& title, const std::string& id) {
+  return title.empty() || title == id ? id : title + " (" + id + ")";
+}
+
+// The grade of a submission as the report's grade section reads it: the points
+// that count (the instructor's when overridden), each criterion and question,
+// when it was handed in, the instructor's override and the grader's notes.
+json gradeOfSubmission(const db::Submission& s) {
+  json g = {{"score", s.finalPoints()}, {"max", s.maxPoints}, {"exercise", s.exercise}};
+  if (s.pending) g["verdict"] = "an answer awaits the instructor's grade";
+  else g["passed"] = s.passed;
+  json items = json::array();
+  for (const auto& c : s.grade.value("criteria", json::array())) {
+    items.push_back({{"name", c.value("name", std::string())}, {"points", c.value("earned", 0.0)},
+                     {"max", c.value("points", 0.0)}, {"passed", c.value("passed", json())},
+                     {"measured", c.value("measured", json())}, {"detail", c.value("feedback", std::string())}});
+  }
+  for (const auto& q : s.grade.value("questions", json::array()))
+    items.push_back({{"name", "question '" + q.value("id", std::string()) + "'"}, {"points", q.value("earned", 0.0)},
+                     {"max", q.value("points", 0.0)}, {"passed", q.value("passed", json())},
+                     {"detail", q.value("feedback", std::string())}});
+  if (!items.empty()) g["criteria"] = items;
+  g["submitted_at"] = s.submittedAt;
+  g["late"] = s.late;
+  if (s.overridePoints)
+    g["override"] = {{"points", *s.overridePoints}, {"graded", s.points}, {"by", s.overrideBy}, {"comment", s.overrideComment}};
+  g["notes"] = s.grade.value("notes", json::array());
+  return g;
+}
+
+// A run started for an exercise's task: the exercise and task it was for and,
+// once handed in, the grade of its latest submission.
+void addExercise(ApiServices& svc, long long runId, json& j) {
+  const auto attempt = db::attemptOf(svc.db, runId);
+  if (!attempt) return;
+  std::string exercise = attempt->exercise, task = attempt->task;
+  if (svc.exercises)
+    if (const auto* e = svc.exercises->library().find(attempt->exercise)) {
+      exercise = titled(e->title, e->id);
+      if (const auto* t = e->findTask(attempt->task)) task = titled(t->title, t->id);
+      if (!e->course.empty()) j["course"] = e->course;
+    }
+  j["exercise"] = exercise;
+  j["task"] = task;
+  db::SubmissionFilter f;
+  f.runId = runId;
+  const auto subs = db::listSubmissions(svc.db, f);  // newest first
+  if (!subs.empty()) j["grade"] = gradeOfSubmission(subs.front());
+}
+
+// The run's detail for a report: the record plus its tags and notes, and its
+// exercise and grade when it was an attempt at one.
 json reportDetail(ApiServices& svc, const RunData& d) {
   json j = detailJson(d.record);
   const auto a = db::getAnnotations(svc.db, d.record.id);
   if (!a.notes.empty()) j["report_notes"] = a.notes;
   if (!a.tags.empty()) j["tags"] = a.tags;
+  addExercise(svc, d.record.id, j);
   return j;
 }
 

@@ -169,6 +169,29 @@ TEST_F(ExercisesApi, SubmitGradeOverrideAndExport) {
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_DOUBLE_EQ(r.j().at("final_points").get<double>(), 5);
 
+  // The run reports say which exercise and task each run was for and carry its grade: the points that
+  // count (the override's), every criterion with its points and what was measured, and the override's reason.
+  r = get(port(), "/api/runs/" + std::to_string(bad) + "/report.html");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(r.body.find("<th scope=\"row\">Exercise</th>"), std::string::npos);
+  EXPECT_NE(r.body.find("(03-robustness)"), std::string::npos);
+  EXPECT_NE(r.body.find("(tune)"), std::string::npos);
+  EXPECT_NE(r.body.find("<h2>Grade</h2>"), std::string::npos);
+  EXPECT_NE(r.body.find("<b>5</b> of 7 — not passed"), std::string::npos) << r.body.substr(r.body.find("<h2>Grade</h2>"), 600);
+  EXPECT_NE(r.body.find("tv[all] ≤ 1000"), std::string::npos);
+  EXPECT_NE(r.body.find("TV measured on the old filter"), std::string::npos);
+  EXPECT_NE(r.body.find("the grader gave "), std::string::npos);
+  r = get(port(), "/api/runs/" + std::to_string(good) + "/report.html");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(r.body.find("<b>7</b> of 7 — passed"), std::string::npos);
+  EXPECT_EQ(r.body.find("the grader gave "), std::string::npos);
+  // A run that was not handed in has no grade.
+  const long long unsubmitted = startAttempt(port(), "tune", {{"controller", "ibsmc"}, {"params", {{"c1", 6}, {"c2", 6}, {"W", 60}}}});
+  r = get(port(), "/api/runs/" + std::to_string(unsubmitted) + "/report.html");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(r.body.find("(03-robustness)"), std::string::npos);
+  EXPECT_EQ(r.body.find("<h2>Grade</h2>"), std::string::npos);
+
   // The class table and its CSV: one row per student, one column per task, the override's points.
   r = get(port(), "/api/classes/-/grades");
   ASSERT_EQ(r.status, 200) << r.body;

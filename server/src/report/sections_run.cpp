@@ -55,7 +55,8 @@ std::string summarySection(const RunView& v, const ReportOptions& opt) {
   t += row("Run", std::to_string(v.id) + " — preset <b>" + esc(d.value("scenario", std::string())) + "</b>, controller <b>" +
                       esc(d.value("controller", std::string())) + "</b>");
   if (auto s = field(d, {"owner", "user", "run_by"}); !s.empty()) t += row("Run by", esc(s));
-  if (auto s = field(d, {"course", "class"}); !s.empty()) t += row("Course", esc(s));
+  if (auto s = field(d, {"course"}); !s.empty()) t += row("Course", esc(s));
+  if (auto s = field(d, {"class"}); !s.empty()) t += row("Class", esc(s));
   if (auto s = field(d, {"exercise"}); !s.empty()) t += row("Exercise", esc(s));
   if (auto s = field(d, {"task"}); !s.empty()) t += row("Task", esc(s));
   if (d.contains("tags") && d["tags"].is_array() && !d["tags"].empty()) {
@@ -125,12 +126,24 @@ std::string gradeSection(const RunView& v) {
       if (c.contains("max")) pts += " / " + values(c["max"]);
       std::string res = c.contains("passed") && c["passed"].is_boolean() ? (c["passed"].get<bool>() ? "met" : "not met") : "";
       std::string detail = c.value("detail", c.value("message", std::string()));
+      if (c.contains("measured") && c["measured"].is_number())
+        detail = "measured " + num(c["measured"].get<double>()) + (detail.empty() ? "" : "; " + detail);
       out += "<tr><td>" + esc(labelOf(c).empty() ? c.value("metric", std::string()) : labelOf(c)) + "</td><td class=\"num\">" +
              esc(pts) + "</td><td>" + esc(res) + "</td><td>" + esc(detail) + "</td></tr>";
     }
     out += "</tbody></table>";
     break;
   }
+  if (auto s = g.value("submitted_at", std::string()); !s.empty())
+    out += "<p>Submitted " + esc(readableTime(s)) + (g.value("late", false) ? ", after the deadline" : "") + ".</p>";
+  if (g.contains("override") && g["override"].is_object()) {
+    const json& o = g["override"];
+    out += "<p>The instructor" + (o.value("by", std::string()).empty() ? std::string() : " (" + esc(o.value("by", std::string())) + ")") +
+           " set the points to " + esc(values(o.value("points", json()))) + " (the grader gave " + esc(values(o.value("graded", json()))) +
+           "): " + esc(o.value("comment", std::string())) + "</p>";
+  }
+  for (const auto& n : g.value("notes", json::array()))
+    if (n.is_string() && !n.get<std::string>().empty()) out += "<p>Note: " + esc(n.get<std::string>()) + ".</p>";
   if (auto s = g.value("feedback", std::string()); !s.empty()) out += "<p>" + esc(s) + "</p>";
   return out;
 }

@@ -54,6 +54,7 @@ struct SubmissionFilter {
   std::string exercise, task;    // "" = any
   std::optional<long long> userId;
   std::optional<std::string> className;
+  std::optional<long long> runId;  // submissions of this run
   bool latestOnly = false;       // one per (student, exercise, task): the latest
 };
 
