@@ -4,6 +4,7 @@ add_library(robustlab_lab
   src/scenario.cpp
   src/plants.cpp
   src/contact_plants.cpp
+  src/experiment.cpp
   src/run.cpp
   src/output.cpp
   src/metric_defs.cpp

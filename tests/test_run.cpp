@@ -96,6 +96,76 @@ TEST(RunLoop, ParameterChangeIsAppliedAtTheNextStepAndRecordedAsAnEvent) {
   EXPECT_EQ(j.at("events")[0].at("name"), "W");
 }
 
+// "Run again" repeats a run's gain changes as scheduled ones: a run with changes posted live before
+// steps 400 and 1300 and a run that schedules them at those events' times are the same run, bit for bit.
+TEST(RunLoop, ScheduledGainChangesRepeatLiveOnesBitForBit) {
+  const auto& s = library().get("ch2-regulation");
+  auto exp = lab::buildExperiment(s, {});
+  const int w = ctrl::indexOf(exp.controller->info().params, "W");
+  const int k = ctrl::indexOf(exp.controller->info().params, "k");
+  lab::Run live(std::move(exp));
+  for (int i = 0; i < 400; ++i) live.step();
+  const double wv[2] = {5.0, 6.0};
+  ASSERT_TRUE(live.postParamChange(w, wv));
+  for (int i = 400; i < 1300; ++i) live.step();
+  const double kv[2] = {2.5, 2.5};
+  ASSERT_TRUE(live.postParamChange(k, kv));
+  live.runToEnd();
+  ASSERT_EQ(live.eventCount(), 2u);
+
+  lab::RunOptions opt;
+  const auto events = lab::runJson(live, lab::runMetrics(live)).at("events");
+  // Given out of order, and k as one value for both joints: the schedule sorts and expands them.
+  opt.gainChanges = {{events[1].at("t").get<double>(), "k", {2.5}},
+                     {events[0].at("t").get<double>(), "W", events[0].at("new").get<std::vector<double>>()}};
+  lab::Run again(lab::buildExperiment(s, opt));
+  again.runToEnd();
+  ASSERT_EQ(again.eventCount(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(again.event(i).t, live.event(i).t);
+    EXPECT_EQ(again.event(i).paramIndex, live.event(i).paramIndex);
+    EXPECT_EQ(again.event(i).newValues, live.event(i).newValues);
+    EXPECT_EQ(again.event(i).oldValues, live.event(i).oldValues);
+    EXPECT_TRUE(again.event(i).scheduled);
+    EXPECT_FALSE(live.event(i).scheduled);
+  }
+  const auto& a = live.recorder();
+  const auto& b = again.recorder();
+  ASSERT_EQ(a.published(), b.published());
+  for (std::size_t r = 0; r < a.published(); ++r)
+    for (std::size_t c = 0; c < a.channels().size(); ++c) ASSERT_EQ(a.at(r, c), b.at(r, c)) << "row " << r << " channel " << c;
+  EXPECT_EQ(lab::runJson(again, lab::runMetrics(again)).at("events")[0].at("scheduled"), true);
+
+  // Without the changes the run differs (the comparison above can fail).
+  lab::Run plain(lab::buildExperiment(s, {}));
+  plain.runToEnd();
+  bool differs = false;
+  for (std::size_t r = 0; r < a.published() && !differs; ++r) differs = a.at(r, 4) != plain.recorder().at(r, 4);
+  EXPECT_TRUE(differs);
+}
+
+TEST(RunLoop, ScheduledGainChangesAreCheckedLikeLiveOnes) {
+  const auto& s = library().get("ch2-regulation");
+  auto message = [&](std::vector<lab::GainChangeRequest> g) {
+    lab::RunOptions opt;
+    opt.gainChanges = std::move(g);
+    try {
+      lab::buildExperiment(s, opt);
+    } catch (const lab::ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message({{1.0, "W", {20}}}), "accepted");
+  EXPECT_NE(message({{1.0, "zzz", {1}}}).find("has no parameter 'zzz'; tunable: lambda, k, W, D"), std::string::npos);
+  EXPECT_NE(message({{5.0, "W", {20}}}).find("outside the run; allowed: [0, 5) s"), std::string::npos) << message({{5.0, "W", {20}}});
+  EXPECT_NE(message({{-0.1, "W", {20}}}).find("gain change 1 ('W' at t = -0.1 s)"), std::string::npos);
+  EXPECT_NE(message({{1.0, "W", {20}}, {1.0, "k", {-5}}}).find("gain change 2 ('k' at t = 1 s): "), std::string::npos);
+  EXPECT_NE(message({{1.0, "k", {1, 2, 3}}}).find("gain change 1"), std::string::npos);
+  EXPECT_NE(message(std::vector<lab::GainChangeRequest>(lab::kMaxGainChanges + 1, {1.0, "W", {20}})).find("at most 1000"),
+            std::string::npos);
+}
+
 TEST(RunLoop, StateBeyondTheScenarioBoundEndsAsDivergedAtThatStep) {
   nlohmann::json raw = library().get("ch2-regulation").raw;
   raw["bounds"] = {{"state", 0.5}};

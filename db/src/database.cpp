@@ -161,7 +161,7 @@ long long Database::createRun(const RunRecord& r) {
 
 namespace {
 
-// Gain changes keep their columns; plant and safety events (kind, migration
+// Gain changes keep their columns (and whether they were scheduled, in `data`); plant and safety events (kind, migration
 // 0015) keep their details as JSON in `data`, their type in `name`.
 void writeEvents(sqlite3* db, const RunRecord& r) {
   Stmt s(db, "INSERT OR REPLACE INTO events (run_id, seq, t, name, old, new, kind, data) VALUES (?,?,?,?,?,?,?,?)");
@@ -171,7 +171,8 @@ void writeEvents(sqlite3* db, const RunRecord& r) {
     s.bind(1, r.id).bind(2, seq++).bind(3, e.value("t", 0.0)).bind(7, kind);
     if (kind == "gain") {
       s.bind(4, e.at("name").get<std::string>()).bind(5, jsonText(e.at("old"))).bind(6, jsonText(e.at("new")));
-      s.bind(8, "{}");
+      // A change the start request scheduled ("Run again"), not one made live: said in `data`.
+      s.bind(8, e.value("scheduled", false) ? "{\"scheduled\":true}" : "{}");
     } else {
       s.bind(4, e.value("type", std::string())).bind(5, "null").bind(6, "null").bind(8, jsonText(e));
     }
@@ -285,6 +286,8 @@ std::optional<RunRecord> Database::getRun(long long id, bool details) {
                             {"name", s.text(1)},
                             {"old", json::parse(s.text(2), nullptr, false)},
                             {"new", json::parse(s.text(3), nullptr, false)}});
+        const json data = json::parse(s.text(5), nullptr, false);
+        if (data.is_object() && data.value("scheduled", false) == true) r.events.back()["scheduled"] = true;
       } else {
         json e = json::parse(s.text(5), nullptr, false);
         if (!e.is_object()) e = json::object();

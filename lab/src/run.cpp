@@ -44,149 +44,6 @@ const char* toString(EventKind k) {
   return "gain";
 }
 
-Experiment buildExperiment(const Scenario& s, const RunOptions& opt) {
-  Experiment e;
-  e.scenario = &s;
-  const ComparedController* preset = nullptr;
-  if (!opt.variant.empty()) {
-    preset = s.findVariant(opt.variant);
-    if (!preset) {
-      std::vector<std::string> keys;
-      std::string list;
-      for (const auto& c : s.controllers) {
-        keys.push_back(c.variant);
-        list += (list.empty() ? "" : ", ") + c.variant;
-      }
-      throw ScenarioError("scenario '" + s.id + "' has no variant '" + opt.variant + "'; allowed: " + list, keys);
-    }
-    if (!opt.controller.empty() && opt.controller != preset->id)
-      throw ScenarioError("variant '" + opt.variant + "' of scenario '" + s.id + "' runs controller '" + preset->id +
-                          "', not '" + opt.controller + "'");
-  }
-  e.controllerId = preset ? preset->id : opt.controller.empty() ? s.controllers.front().id : opt.controller;
-  if (!preset) preset = s.findController(e.controllerId);
-  if (preset) e.variant = preset->variant;
-  const auto* entry = ctrl::findController(e.controllerId);
-  if (!entry) {
-    std::string list;
-    for (const auto& id : ctrl::controllerIds()) list += (list.empty() ? "" : ", ") + id;
-    throw ScenarioError("unknown controller '" + e.controllerId + "'; allowed: " + list, ctrl::controllerIds());
-  }
-  // A controller tracks either joint or task-space references: pair it only with presets of its space.
-  if (entry->info.reference != s.referenceSpace) {
-    const bool task = s.referenceSpace == ctrl::ReferenceSpace::task;
-    std::vector<std::string> fit;
-    std::string list;
-    for (const auto& id : ctrl::controllerIds())
-      if (ctrl::findController(id)->info.reference == s.referenceSpace) {
-        fit.push_back(id);
-        list += (list.empty() ? "" : ", ") + id;
-      }
-    throw ScenarioError("controller '" + e.controllerId + "' tracks " + (task ? "joint" : "task-space") +
-                            " references, but scenario '" + s.id + "' gives a " + (task ? "task-space (x_d)" : "joint (q_d)") +
-                            " reference; allowed: " + list,
-                        fit);
-  }
-  // Whole control periods: a duration between two is rounded, and the run says so.
-  const double asked = opt.duration.value_or(s.duration);
-  controlSteps(s, asked, &e.duration);
-  if (std::abs(e.duration - asked) > 1e-9 * asked)
-    e.notes.push_back("duration " + lab::numparse::format(asked) + " s is not a whole number of control periods (Ts = " +
-                      lab::numparse::format(s.controlPeriod) + " s): running " + lab::numparse::format(e.duration) + " s (" +
-                      std::to_string(std::llround(e.duration / s.controlPeriod)) + " periods)");
-  e.seed = opt.seed.value_or(static_cast<std::uint64_t>(numberOr(s.raw, "seed", 1, "scenario")));
-
-  PlantBuild built;
-  try {
-    built = buildPlant(s, opt.idealPlant, entry->info.command);
-  } catch (const std::invalid_argument& ex) {
-    throw ScenarioError("scenario '" + s.id + "'.plant: " + ex.what());
-  }
-  e.plant = std::move(built.plant);
-  auto sensing = buildSensing(s, e.seed);
-  if (opt.idealPlant) sensing.noise = 0;
-  e.sensor = std::make_unique<sim::Sensor>(s.dof, s.controlPeriod, sensing);
-  if (s.referenceSpace == ctrl::ReferenceSpace::task) {
-    e.taskReference = std::make_unique<sim::JointSpaceReference>(buildReference(s));
-    e.kinematicsModel = buildModel(s.raw.at("plant"), "scenario '" + s.id + "'.plant");
-    e.kinematics = dynamic_cast<const sim::TaskSpaceModel*>(e.kinematicsModel.get());
-    if (!e.kinematics || e.kinematics->taskDim() != static_cast<int>(s.axisNames.size()))
-      throw ScenarioError("scenario '" + s.id + "': a task-space reference needs a plant model with tool kinematics; "
-                          "allowed models: cool3, cool7", {"cool3", "cool7"});
-  } else {
-    e.reference = std::make_unique<sim::JointSpaceReference>(buildReference(s));
-  }
-  if (s.raw.contains("bounds")) e.stateBound = numberOr(s.raw.at("bounds"), "state", 1e6, "scenario.bounds");
-
-  // Parameters: controller defaults < the scenario's gains < the request's.
-  ctrl::ParamValues params;
-  if (preset) params = preset->params;
-  if (auto err = ctrl::validate(entry->info.params, s.dof, opt.params)) throw ScenarioError(err->message, err->allowed);
-  for (const auto& [k, v] : opt.params) params[k] = v;
-  ctrl::ControllerContext ctx{s.dof, s.controlPeriod, built.nominal, e.plant->torqueLimit()};
-  try {
-    e.controller = ctrl::makeController(e.controllerId, ctx, params);
-  } catch (const std::invalid_argument& ex) {
-    throw ScenarioError(ex.what());
-  }
-
-  // Initial state, optionally relative to the reference at t = 0.
-  e.q0 = sim::Vec::Zero(s.dof);
-  e.qd0 = sim::Vec::Zero(s.dof);
-  if (s.raw.contains("initial")) {
-    const json& init = s.raw.at("initial");
-    const std::string w = "scenario '" + s.id + "'.initial";
-    if (init.contains("q")) e.q0 = Eigen::Map<const sim::Vec>(perJoint(init.at("q"), s.dof, w + ".q").data(), s.dof);
-    if (init.contains("qd")) e.qd0 = Eigen::Map<const sim::Vec>(perJoint(init.at("qd"), s.dof, w + ".qd").data(), s.dof);
-    if (init.value("relative_to_reference", false) && e.reference) {
-      sim::ReferenceSample r(s.dof);
-      e.reference->evaluate(0.0, r);
-      e.q0 += r.q;
-      e.qd0 += r.qd;
-    }
-  }
-  return e;
-}
-
-std::vector<Channel> channelLayout(const Experiment& e) {
-  const int n = e.plant->dof();
-  const auto names = e.scenario ? e.scenario->jointNames : e.plant->jointNames();
-  const bool task = e.taskReference != nullptr;
-  std::vector<Channel> ch;
-  ch.push_back({"t", "s", "time", -1, "time"});
-  // Units: prismatic joints (the cart) in m and N, revolute in rad and N·m.
-  auto posUnit = [&](int i) { return names[static_cast<std::size_t>(i)] == "y" ? std::string("m") : std::string("rad"); };
-  auto forceUnit = [&](int i) { return names[static_cast<std::size_t>(i)] == "y" ? std::string("N") : std::string("N·m"); };
-  for (int i = 0; i < n; ++i) {
-    const auto& jn = names[static_cast<std::size_t>(i)];
-    ch.push_back({sim::indexedName("q", i + 1), posUnit(i), "q", i, "measured position " + jn});
-    if (!task) {
-      ch.push_back({sim::indexedName("qd", i + 1), posUnit(i), "q_d", i, "reference q_d " + jn});
-      ch.push_back({sim::indexedName("e", i + 1), posUnit(i), "e", i, "error e = q − q_d " + jn});
-    }
-    ch.push_back({sim::indexedName("tau", i + 1), forceUnit(i), "tau", i, "applied torque " + jn});
-  }
-  if (task) {
-    const auto& axes = e.scenario->axisNames;
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      const int ai = static_cast<int>(a);
-      ch.push_back({sim::indexedName("x", ai + 1), "m", "x", ai, "tool position " + axes[a]});
-      ch.push_back({sim::indexedName("xd", ai + 1), "m", "x_d", ai, "task reference x_d " + axes[a]});
-      ch.push_back({sim::indexedName("ex", ai + 1), "m", "e_x", ai, "task error e_x = x − x_d " + axes[a]});
-      ch.push_back({sim::indexedName("f", ai + 1), "N", "force", ai, "contact force F_e " + axes[a]});
-    }
-  }
-  for (const auto& sig : e.controller->signals()) ch.push_back({sig.name, sig.unit, "signal", sig.joint, sig.description});
-  for (int i = 0; i < n; ++i) {
-    const auto& jn = names[static_cast<std::size_t>(i)];
-    ch.push_back({sim::indexedName("q_true", i + 1), posUnit(i), "q_true", i, "true position " + jn});
-    ch.push_back({sim::indexedName("dq", i + 1), posUnit(i) + "/s", "dq", i, "velocity estimate " + jn});
-    ch.push_back({sim::indexedName("dq_true", i + 1), posUnit(i) + "/s", "dq_true", i, "true velocity " + jn});
-    if (!task) ch.push_back({sim::indexedName("dqd", i + 1), posUnit(i) + "/s", "dq_d", i, "reference velocity " + jn});
-  }
-  return ch;
-}
-
 namespace {
 long long stepsFor(const Experiment& e) {
   return static_cast<long long>(std::llround(e.duration / e.plant->controlPeriod()));
@@ -223,30 +80,37 @@ bool Run::postParamChange(int paramIndex, std::span<const double> values) {
   return true;
 }
 
+void Run::applyChange(int index, int count, const std::array<double, kMaxDof>& values, bool scheduled) noexcept {
+  const std::size_t slot = eventsPublished_.load(std::memory_order_relaxed);
+  ParamEvent* ev = slot < events_.size() ? &events_[slot] : nullptr;
+  std::array<double, kMaxDof> old{};
+  const auto nOld = exp_.controller->getParam(index, old);
+  exp_.controller->setParam(index, std::span<const double>(values.data(), static_cast<std::size_t>(count)));
+  if (ev) {
+    ev->t = static_cast<double>(k_) * Ts_;
+    ev->kind = EventKind::gain;
+    ev->paramIndex = index;
+    ev->count = static_cast<int>(std::max<std::size_t>(nOld, static_cast<std::size_t>(count)));
+    ev->oldValues = old;
+    ev->newValues = values;
+    ev->scheduled = scheduled;
+    eventsPublished_.store(slot + 1, std::memory_order_release);
+  }
+}
+
 void Run::applyPendingChanges() noexcept {
   // try_lock: the loop never waits on a producer; a busy queue is seen next step.
   std::unique_lock<std::mutex> lock(pendingMutex_, std::try_to_lock);
   if (!lock.owns_lock() || pendingCount_ == 0) return;
-  const double t = static_cast<double>(k_) * Ts_;
-  for (std::size_t i = 0; i < pendingCount_; ++i) {
-    const Pending& p = pending_[i];
-    std::size_t slot = eventsPublished_.load(std::memory_order_relaxed);
-    ParamEvent* ev = slot < events_.size() ? &events_[slot] : nullptr;
-    std::array<double, kMaxDof> old{};
-    const auto nOld = exp_.controller->getParam(p.index, old);
-    exp_.controller->setParam(p.index, std::span<const double>(p.values.data(), static_cast<std::size_t>(p.count)));
-    if (ev) {
-      ev->t = t;
-      ev->kind = EventKind::gain;
-      ev->paramIndex = p.index;
-      ev->count = static_cast<int>(std::max<std::size_t>(nOld, static_cast<std::size_t>(p.count)));
-      ev->oldValues = old;
-      ev->newValues = p.values;
-      eventsPublished_.store(slot + 1, std::memory_order_release);
-    }
-  }
+  for (std::size_t i = 0; i < pendingCount_; ++i) applyChange(pending_[i].index, pending_[i].count, pending_[i].values, false);
   pendingCount_ = 0;
   hasPending_.store(false, std::memory_order_relaxed);
+}
+
+void Run::applyScheduledChanges() noexcept {
+  const auto& s = exp_.schedule;
+  for (; nextScheduled_ < s.size() && s[nextScheduled_].step <= k_; ++nextScheduled_)
+    applyChange(s[nextScheduled_].index, s[nextScheduled_].count, s[nextScheduled_].values, true);
 }
 
 void Run::drainPlantEvents() noexcept {
@@ -260,6 +124,7 @@ void Run::drainPlantEvents() noexcept {
       ev.kind = plantEvents_[i].safety ? EventKind::safety : EventKind::plant;
       ev.paramIndex = -1;
       ev.count = 0;
+      ev.scheduled = false;
       ev.plant = plantEvents_[i];
       eventsPublished_.store(slot + 1, std::memory_order_release);
     }
@@ -283,6 +148,7 @@ bool Run::step() noexcept {
   }
   // An atomic flag first: the common step (nothing posted) takes no lock.
   if (hasPending_.load(std::memory_order_acquire)) applyPendingChanges();
+  if (nextScheduled_ < exp_.schedule.size() && exp_.schedule[nextScheduled_].step <= k_) applyScheduledChanges();
   const double t = static_cast<double>(k_) * Ts_;
   auto& plant = *exp_.plant;
   if (plant.measuresItself()) exp_.sensor->measureReading(plant.q(), plant.qd(), meas_);
@@ -452,11 +318,13 @@ std::vector<JointMetrics> taskMetrics(const Run& run) {
 json eventJson(const ParamEvent& ev, const std::vector<ctrl::ParamSpec>& specs) {
   if (ev.kind == EventKind::gain) {
     const auto idx = static_cast<std::size_t>(ev.paramIndex);
-    return {{"t", ev.t},
+    json j = {{"t", ev.t},
             {"kind", "gain"},
             {"name", idx < specs.size() ? specs[idx].name : std::string("?")},
             {"old", std::vector<double>(ev.oldValues.begin(), ev.oldValues.begin() + ev.count)},
             {"new", std::vector<double>(ev.newValues.begin(), ev.newValues.begin() + ev.count)}};
+    if (ev.scheduled) j["scheduled"] = true;
+    return j;
   }
   const auto& p = ev.plant;
   json j = {{"t", ev.t}, {"kind", toString(ev.kind)}, {"type", p.type}, {"name", p.type}, {"joint", p.joint},

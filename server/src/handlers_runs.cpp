@@ -26,12 +26,40 @@ std::string runClass(ApiServices& svc, long long id) {
 }
 
 constexpr double kMinSpeed = 0.01, kMaxSpeed = 100;
+
+// "gain_changes": [{"t": s, "name": gain, "value": number or [per joint]}, …] — gain changes at given
+// times (what "Run again" sends to repeat a run's changes); lab::buildExperiment checks names, values and times.
+std::vector<lab::GainChangeRequest> parseGainChanges(const json& v) {
+  if (!v.is_array()) throw ApiError(400, "wrong_type", "'gain_changes' must be a list of {t, name, value}, got " + dumpJson(v));
+  if (v.size() > lab::kMaxGainChanges)
+    throw ApiError(400, "out_of_range", "at most " + std::to_string(lab::kMaxGainChanges) + " gain changes can be scheduled; got " +
+                                            std::to_string(v.size()));
+  std::vector<lab::GainChangeRequest> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const json& x = v[i];
+    const std::string where = "gain_changes[" + std::to_string(i) + "]";
+    if (!x.is_object() || !x.contains("t") || !x.contains("name") || !x.contains("value"))
+      throw ApiError(400, "bad_request", where + " must be {t, name, value}, got " + dumpJson(x), {"t", "name", "value"});
+    checkKeys(x, {"t", "name", "value"});
+    if (!x["t"].is_number()) throw ApiError(400, "wrong_type", where + ".t must be a number (s), got " + dumpJson(x["t"]));
+    if (!x["name"].is_string()) throw ApiError(400, "wrong_type", where + ".name must be a gain's name, got " + dumpJson(x["name"]));
+    lab::GainChangeRequest g;
+    g.t = x["t"].get<double>();
+    g.name = x["name"].get<std::string>();
+    const auto values = parseParams(json{{g.name, x["value"]}}, where);
+    g.value = values.begin()->second;
+    out.push_back(std::move(g));
+  }
+  return out;
+}
 }  // namespace
 
 Response postRun(ApiServices& svc, RouteContext& ctx) {
   const json body = parseBody(ctx.req.body);
-  checkKeys(body, {"scenario", "controller", "variant", "params", "duration", "seed", "mode", "speed", "ideal", "backend", "shared"});
+  checkKeys(body, {"scenario", "controller", "variant", "params", "duration", "seed", "mode", "speed", "ideal", "backend", "shared",
+                   "gain_changes"});
   lab::RunOptions opt;
+  if (body.contains("gain_changes")) opt.gainChanges = parseGainChanges(body["gain_changes"]);
   if (body.contains("duration")) {
     if (!body["duration"].is_number())
       throw ApiError(400, "wrong_type", std::string("'duration' must be a number (s), got ") + body["duration"].type_name());
@@ -108,7 +136,10 @@ Response postRun(ApiServices& svc, RouteContext& ctx) {
   RunHooks hooks;
   if (meta.backend == "hardware") {
     // The asker's limits on the arm (arm_schedule.hpp): duration, gain ranges, torque and speed.
-    if (svc.schedule) svc.schedule->checkStart(ctx.principal, ex.duration, ex.controller->params());
+    if (svc.schedule) {
+      svc.schedule->checkStart(ctx.principal, ex.duration, ex.controller->params());
+      for (const auto& g : opt.gainChanges) svc.schedule->checkGains(ctx.principal, json{{g.name, g.value}});
+    }
     hooks = hardwareHooks(svc, ex);
     if (const HardwareLimits* lim = svc.schedule ? svc.schedule->limitsFor(ctx.principal) : nullptr) {
       const HardwareLimits limits = *lim;

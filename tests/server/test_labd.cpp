@@ -388,6 +388,30 @@ TEST(LabdGains, ChangeMidRunIsAnEventAndChangesTheControl) {
   EXPECT_EQ(maxBefore, 0.0);
   EXPECT_GT(maxAfter, 1e-6);
 
+  // "Run again" sends the run's gain changes as scheduled ones: the same run, sample for sample, and
+  // the stored events say they were scheduled.
+  const long long again = startRun(p, {{"duration", 1.5}, {"mode", "fast"},
+                                       {"gain_changes", json::array({{{"t", te}, {"name", "k"}, {"value", {40, 40}}}})}});
+  const json rerun = waitEnded(p, again);
+  ASSERT_EQ(rerun["events"].size(), 1u) << rerun.dump();
+  EXPECT_EQ(rerun["events"][0]["t"], ev["t"]);
+  EXPECT_EQ(rerun["events"][0]["old"], ev["old"]);
+  EXPECT_EQ(rerun["events"][0]["scheduled"], true);
+  EXPECT_FALSE(ev.contains("scheduled"));
+  EXPECT_EQ(fullSeries(p, again)["data"], a["data"]);
+  // Bad schedules are refused before the run starts, naming what is wrong and what is allowed.
+  auto refused = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"gain_changes", json::array({{{"t", 0.5}, {"name", "kk"}, {"value", 1}}})}});
+  EXPECT_EQ(refused.status, 400);
+  EXPECT_NE(refused.body.find("has no parameter 'kk'; tunable: "), std::string::npos) << refused.body;
+  EXPECT_TRUE(refused.j()["allowed"].is_array());
+  refused = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"duration", 1}, {"gain_changes", json::array({{{"t", 2}, {"name", "k"}, {"value", 1}}})}});
+  EXPECT_EQ(refused.status, 400);
+  EXPECT_NE(refused.body.find("allowed: [0, 1) s"), std::string::npos) << refused.body;
+  refused = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"gain_changes", json::array({{{"t", 0.5}, {"name", "k"}}})}});
+  EXPECT_EQ(refused.status, 400);
+  EXPECT_NE(refused.body.find("gain_changes[0] must be {t, name, value}"), std::string::npos) << refused.body;
+  refused = post(p, "/api/runs", {{"scenario", "ch2-regulation"}, {"gain_changes", {{"k", 1}}}});
+  EXPECT_EQ(refused.status, 400);
 }
 
 TEST(LabdGains, NonTunableParameterIsRefused) {

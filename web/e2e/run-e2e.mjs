@@ -381,6 +381,38 @@ try {
     assert(JSON.stringify(a.params) === JSON.stringify(b.params), 'run again changed the gains');
   });
 
+  await step('finding 8: "Run again" repeats the gain changes made during the run, at the same times', async () => {
+    await pick(page, 'ch2-regulation', 'smc');
+    await page.check('#mode-realtime');
+    await page.fill('#duration', '3');
+    await kBox(page).fill('3');
+    await kBox(page).press('Enter');
+    await page.waitForTimeout(300);
+    const shown = await runId(page);
+    await page.click('#start');
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, shown);
+    const live = await runId(page);
+    await waitStatus(page, 'running');
+    for (const v of ['5', '7']) {
+      const n = await page.locator('#events li.event[data-event="k"]').count();
+      await page.waitForTimeout(600);
+      await kBox(page).fill(v);
+      await kBox(page).press('Enter');
+      await page.waitForFunction((n0) => document.querySelectorAll('#events li.event[data-event="k"]').length > n0, n);
+    }
+    await waitStatus(page, 'completed');
+    await page.click('#run-again');
+    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, live);
+    const again = await runId(page);
+    await waitStatus(page, 'completed');
+    const gains = (r) => r.events.filter((e) => (e.kind ?? 'gain') === 'gain').map((e) => ({ t: e.t, name: e.name, new: e.new }));
+    const [a, b] = [await getRun(live), await getRun(again)];
+    assert(gains(a).length === 2, `the live run has ${gains(a).length} gain changes: ${JSON.stringify(a.events)}`);
+    assert(JSON.stringify(gains(a)) === JSON.stringify(gains(b)), `run again changed the gain changes: ${JSON.stringify(gains(a))} → ${JSON.stringify(gains(b))}`);
+    assert(b.events.filter((e) => e.kind === 'gain').every((e) => e.scheduled === true), 'the repeated changes are not marked as scheduled');
+    assert(JSON.stringify(a.metrics) === JSON.stringify(b.metrics), 'the repeated run\'s metrics differ from the run it repeats');
+  });
+
   await step('task space (ch3-impedance, constant c2): x vs x_d, e_x and the contact force per axis; the (x, z) path with both walls; metrics in m and N; "Run again" keeps the preset entry and the nominal model', async () => {
     await pick(page, 'ch3-impedance', 'constant_c2');
     await page.check('#mode-fast');

@@ -66,8 +66,15 @@ describe('run again (finding 8)', () => {
   it('repeats the preset entry and the nominal-model flag (round 2: stored with the run)', () => {
     const d = { id: 4, scenario: 'ch3-impedance', controller: 'absmc_impedance', variant: 'constant_c2', ideal: true, params: { c1: [1, 1, 1] }, duration: 2, mode: 'fast', speed: 1, seed: 1, backend: 'sim', events: [{ t: 0.5, name: 'c1', old: [1, 1, 1], new: [2, 2, 2] }] } as unknown as RunDetail;
     expect(runAgainRequest(d)).toMatchObject({ variant: 'constant_c2', ideal: true, params: { c1: [1, 1, 1] } });
-    expect(runAgainNote(d)).toContain('gain change made during it is not repeated');
     expect(runAgainNote({ ...d, events: [] })).toBeNull();
+  });
+  it('repeats the gain changes made during the run at their times, not its plant or safety events', () => {
+    const d = { id: 5, scenario: 'ch2-regulation', controller: 'smc', params: { k: [3, 4] }, duration: 5, mode: 'realtime', speed: 1, seed: 1, backend: 'sim',
+      events: [{ t: 0.2, kind: 'gain', name: 'k', old: [3, 4], new: [6, 6] }, { t: 1, kind: 'plant', name: 'mass_change', type: 'mass_change' },
+        { t: 1.5, name: 'W', old: [100, 100], new: [50, 50] }, { t: 2, kind: 'safety', name: 'saturation', type: 'saturation' }] } as unknown as RunDetail;
+    expect(runAgainRequest(d).gain_changes).toEqual([{ t: 0.2, name: 'k', value: [6, 6] }, { t: 1.5, name: 'W', value: [50, 50] }]);
+    expect(runAgainNote(d)).toBe('Run again repeats the 2 gain changes made during this run at the same times.');
+    expect(runAgainRequest({ ...d, events: [] }).gain_changes).toBeUndefined();
   });
 });
 

@@ -1,7 +1,8 @@
 // "Run again": the start request that repeats a stored run exactly — its preset entry
-// (variant), starting gains, duration, mode and speed, seed, backend and whether it ran on the
-// nominal model (ideal) — rather than the preset's defaults.
-import type { RunDetail } from './types';
+// (variant), starting gains, the gain changes made during it (at the same times), duration, mode
+// and speed, seed, backend and whether it ran on the nominal model (ideal) — rather than the
+// preset's defaults.
+import type { RunDetail, RunEvent } from './types';
 
 export interface StartBody {
   scenario: string;
@@ -15,6 +16,13 @@ export interface StartBody {
   speed?: number;
   ideal?: boolean;
   backend?: 'sim' | 'hardware';
+  /** gain changes at given times of the run, applied as if made live */
+  gain_changes?: { t: number; name: string; value: number[] }[];
+}
+
+/** A gain change among a run's events (plant and safety events are the run's own, not repeated). */
+export function isGainChange(e: RunEvent): boolean {
+  return (e.kind ?? 'gain') === 'gain' && Array.isArray(e.new) && typeof e.name === 'string';
 }
 
 export function runAgainRequest(d: RunDetail): StartBody {
@@ -33,6 +41,8 @@ export function runAgainRequest(d: RunDetail): StartBody {
     req.speed = 1;
   }
   if (d.ideal === true) req.ideal = true;
+  const changes = (d.events ?? []).filter(isGainChange);
+  if (changes.length) req.gain_changes = changes.map((e) => ({ t: e.t, name: e.name, value: e.new.slice() }));
   return req;
 }
 
@@ -45,8 +55,8 @@ export function simBesideRequest(d: RunDetail): StartBody {
   return req;
 }
 
-/** What "Run again" does not repeat: the gain changes made during the run (it starts from the run's starting gains). */
+/** What "Run again" repeats besides the starting gains: the gain changes made during the run, at the same times. */
 export function runAgainNote(d: RunDetail): string | null {
-  const n = (d.events ?? []).length;
-  return n ? `Run again starts from this run's starting gains; the ${n === 1 ? 'gain change' : `${n} gain changes`} made during it ${n === 1 ? 'is' : 'are'} not repeated.` : null;
+  const n = (d.events ?? []).filter(isGainChange).length;
+  return n ? `Run again repeats the ${n === 1 ? 'gain change' : `${n} gain changes`} made during this run at the same times.` : null;
 }

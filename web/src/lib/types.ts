@@ -125,6 +125,10 @@ export interface RunEvent {
   name: string;
   old: number[];
   new: number[];
+  /** "gain" (a gain change), "plant" or "safety"; runs stored before kinds were recorded: absent (gain) */
+  kind?: string;
+  /** a gain change the start request scheduled ("Run again"), not one made live */
+  scheduled?: boolean;
 }
 
 export type MetricValues = Record<string, number | null>;

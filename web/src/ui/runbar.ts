@@ -36,7 +36,7 @@ export class RunBar {
   readonly el: HTMLElement;
   readonly startBtn = h('button', { type: 'button', class: 'btn btn-primary', id: 'start', 'aria-keyshortcuts': 'Control+Enter' }, '▶ Start ', h('kbd', null, 'Ctrl+Enter'));
   readonly stopBtn = h('button', { type: 'button', class: 'btn btn-danger', id: 'stop', disabled: true, 'aria-keyshortcuts': 'Control+.' }, '■ Stop ', h('kbd', null, 'Ctrl+.'));
-  readonly againBtn = h('button', { type: 'button', class: 'btn', id: 'run-again', hidden: true, title: 'Start a new run with the same starting gains, duration, mode, speed, seed and backend' }, '↻ Run again');
+  readonly againBtn = h('button', { type: 'button', class: 'btn', id: 'run-again', hidden: true, title: 'Start a new run with the same starting gains, the same gain changes at the same times, duration, mode, speed, seed and backend' }, '↻ Run again');
   readonly simBtn = h('button', { type: 'button', class: 'btn', id: 'sim-beside', hidden: true, title: 'Run the same experiment, gains and seed in simulation and overlay it on this hardware run' }, '⧉ Simulate beside it');
   private info = h('span', { class: 'runbar-info' });
   private time = h('span', { class: 'run-time', id: 'run-time' });

@@ -54,8 +54,19 @@ struct ParamEvent {
   std::array<double, kMaxDof> oldValues{};
   std::array<double, kMaxDof> newValues{};
   sim::PlantEvent plant;  // kind plant / safety
+  bool scheduled = false;  // a gain change the request scheduled (RunOptions::gainChanges), not a live one
 };
 using RunEvent = ParamEvent;
+
+// A gain change at a given time of the run, as if made live (PATCH …/params):
+// "Run again" repeats a run's gain changes with it. It applies at the start of
+// the first control step at or after t, where a live change posted before that
+// step would have applied, so a repeated run is the same run.
+struct GainChangeRequest {
+  double t = 0;                // s, in [0, duration)
+  std::string name;            // a tunable parameter of the controller
+  std::vector<double> value;   // one value, or one per joint
+};
 
 struct RunOptions {
   std::optional<double> duration;   // default: the scenario's
@@ -69,6 +80,18 @@ struct RunOptions {
   // disturbances or sensor noise (conformance and robustness tests, and users
   // who want the ideal case).
   bool idealPlant = false;
+  // Gain changes at given times, in any order (at most kMaxGainChanges).
+  std::vector<GainChangeRequest> gainChanges;
+};
+
+inline constexpr std::size_t kMaxGainChanges = 1000;
+
+// A validated gain change of the request, at its control step.
+struct ScheduledChange {
+  long long step = 0;
+  int index = -1;  // the parameter's index in the controller's specs
+  int count = 0;   // values, expanded to the stored size
+  std::array<double, kMaxDof> values{};
 };
 
 // Everything a run is made of. Built by buildExperiment() from a scenario.
@@ -90,6 +113,7 @@ struct Experiment {
   double duration = 0;
   std::uint64_t seed = 1;
   double stateBound = 1e6;
+  std::vector<ScheduledChange> schedule;  // the request's gain changes, in step order
   // What the run changed of the request and why (a duration rounded to whole
   // control periods); printed by labctl as "note:" lines, in the run JSON as "notes".
   std::vector<std::string> notes;
@@ -155,6 +179,8 @@ class Run {
   void finish(RunStatus s, const char* cause) noexcept;
   void record() noexcept;
   void applyPendingChanges() noexcept;
+  void applyScheduledChanges() noexcept;
+  void applyChange(int index, int count, const std::array<double, kMaxDof>& values, bool scheduled) noexcept;
 
   Experiment exp_;
   Recorder recorder_;
@@ -186,6 +212,7 @@ class Run {
   std::size_t pendingCount_ = 0;
   std::atomic<bool> hasPending_{false};  // set with the mutex held; read without it
 
+  std::size_t nextScheduled_ = 0;   // the next of exp_.schedule to apply
   std::vector<ParamEvent> events_;  // preallocated
   std::atomic<std::size_t> eventsPublished_{0};
   std::array<sim::PlantEvent, 32> plantEvents_{};

@@ -235,7 +235,7 @@ export class LiveView {
     this.renderBar();
   }
 
-  /** Repeats the run on screen exactly: its starting gains, duration, mode, speed, seed and backend. */
+  /** Repeats the run on screen exactly: its starting gains and the gain changes made during it, duration, mode, speed, seed and backend. */
   private async runAgain(): Promise<void> {
     const d = this.run?.detail;
     if (!d || this.isRunning) return;
