@@ -19,7 +19,13 @@
 
 int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
-  const std::string dir = argc > 2 && std::string(argv[1]) == "--scenarios" ? argv[2] : "";
+  std::string dir;
+  bool perChannel = false;  // --channels: each channel's bytes a value, after the preset's row
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--scenarios" && i + 1 < argc) dir = argv[++i];
+    else if (a == "--channels") perChannel = true;
+  }
   const rl::lab::ScenarioLibrary lib(dir.empty() ? rl::lab::defaultScenarioDir() : std::filesystem::path(dir));
   std::printf("| preset | controller | rows × channels | raw MB | stored MB | B/value | ratio | encode MB/s | decode MB/s | copy MB/s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
@@ -35,6 +41,7 @@ int main(int argc, char** argv) {
     std::vector<double> col(rl::db::kSeriesChunkRows), back(rl::db::kSeriesChunkRows), copy(rl::db::kSeriesChunkRows);
     std::size_t bytes = 0;
     double encodeS = 0, decodeS = 0, copyS = 0;
+    std::vector<std::size_t> channelBytes(nc, 0);
     for (std::size_t c = 0; c < nc; ++c)
       for (std::size_t a = 0; a < rows; a += rl::db::kSeriesChunkRows) {
         const std::size_t n = std::min(rl::db::kSeriesChunkRows, rows - a);
@@ -55,6 +62,7 @@ int main(int argc, char** argv) {
             return 1;
           }
         bytes += blob.size() + 40;  // + the row's other columns and SQLite's overhead, about
+        channelBytes[c] += blob.size() + 40;
       }
     const double values = static_cast<double>(rows * nc), raw = values * 8;
     const double bpv = static_cast<double>(bytes) / values;
@@ -62,6 +70,16 @@ int main(int argc, char** argv) {
                 opt.controller.c_str(), rows, nc, raw / 1e6, static_cast<double>(bytes) / 1e6, bpv,
                 raw / static_cast<double>(bytes), raw / 1e6 / encodeS, raw / 1e6 / decodeS,
                 raw / 1e6 / std::max(copyS, 1e-9));
+    if (perChannel) {
+      std::string line = "  ";
+      for (std::size_t c = 0; c < nc; ++c) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%s %.2f%s", rec.channels()[c].name.c_str(),
+                      static_cast<double>(channelBytes[c]) / static_cast<double>(rows), c + 1 < nc ? ", " : "");
+        line += buf;
+      }
+      std::printf("%s\n", line.c_str());
+    }
     totalValues += values;
     totalBytes += static_cast<double>(bytes);
     sumBpv += bpv;

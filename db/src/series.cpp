@@ -19,7 +19,39 @@ namespace {
 
 constexpr unsigned char kFormat = 1;
 constexpr int kLevel = 3;
-enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, stored = 255 };
+// Transforms 0–3 (format 1 as first written): none, delta, xor with the previous value, second-order
+// delta, the residuals kept in two's complement. 16 + p: the p-th order difference (p = 0…kMaxOrder)
+// with the residuals zigzag-coded (small negative ones have zero high bytes, like small positive ones).
+enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, zigzag0 = 16, stored = 255 };
+constexpr int kMaxOrder = 6;
+
+bool isZigzag(unsigned t) { return t >= zigzag0 && t <= zigzag0 + kMaxOrder; }
+
+std::uint64_t zigzag(std::uint64_t v) { return (v << 1) ^ (0 - (v >> 63)); }
+std::uint64_t unzigzag(std::uint64_t v) { return (v >> 1) ^ (0 - (v & 1)); }
+
+// w ← its first difference (w[-1] taken as 0), in place, wrapping.
+void differenceInPlace(std::vector<std::uint64_t>& w) {
+  std::uint64_t prev = 0;
+  for (auto& x : w) {
+    const std::uint64_t cur = x;
+    x = cur - prev;
+    prev = cur;
+  }
+}
+
+// w ← its running sum: the inverse of differenceInPlace.
+void prefixSumInPlace(std::vector<std::uint64_t>& w) {
+  std::uint64_t acc = 0;
+  for (auto& x : w) x = acc += x;
+}
+
+// The cost estimate of residuals: their significant bits once zigzag-coded.
+std::uint64_t significantBits(const std::vector<std::uint64_t>& w) {
+  std::uint64_t bits = 0;
+  for (auto x : w) bits += static_cast<std::uint64_t>(std::bit_width(zigzag(x)));
+  return bits;
+}
 
 struct Contexts {
   ZSTD_CCtx* c = ZSTD_createCCtx();
@@ -34,22 +66,25 @@ Contexts& contexts() {
   return ctx;
 }
 
-void forward(const std::vector<std::uint64_t>& u, Transform t, std::vector<std::uint64_t>& w) {
-  const std::size_t n = u.size();
-  w.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint64_t p1 = i >= 1 ? u[i - 1] : 0, p2 = i >= 2 ? u[i - 2] : 0;
-    switch (t) {
-      case delta: w[i] = u[i] - p1; break;
-      case xorPrev: w[i] = u[i] ^ p1; break;
-      case delta2: w[i] = u[i] - (2 * p1 - p2); break;
-      default: w[i] = u[i]; break;
-    }
+// The residuals of transform t (xorPrev or zigzag0 + p) of the bit patterns u.
+void forward(const std::vector<std::uint64_t>& u, unsigned t, std::vector<std::uint64_t>& w) {
+  w = u;
+  if (t == xorPrev) {
+    for (std::size_t i = w.size(); i-- > 1;) w[i] ^= u[i - 1];
+    return;
   }
+  for (unsigned p = 0; p < t - zigzag0; ++p) differenceInPlace(w);
+  for (auto& x : w) x = zigzag(x);
 }
 
-void inverse(std::vector<std::uint64_t>& w, Transform t) {
+// Undoes any transform, the first written ones (0–3) included.
+void inverse(std::vector<std::uint64_t>& w, unsigned t) {
   const std::size_t n = w.size();
+  if (isZigzag(t)) {
+    for (auto& x : w) x = unzigzag(x);
+    for (unsigned p = 0; p < t - zigzag0; ++p) prefixSumInPlace(w);
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint64_t p1 = i >= 1 ? w[i - 1] : 0, p2 = i >= 2 ? w[i - 2] : 0;
     switch (t) {
@@ -59,6 +94,25 @@ void inverse(std::vector<std::uint64_t>& w, Transform t) {
       default: break;
     }
   }
+}
+
+// The orders of difference worth a trial compression: the two whose residuals
+// have the fewest significant bits.
+std::pair<unsigned, unsigned> likelyOrders(const std::vector<std::uint64_t>& u) {
+  std::vector<std::uint64_t> w = u;
+  std::uint64_t bestBits = ~0ULL, secondBits = ~0ULL;
+  unsigned best = 1, second = 0;
+  for (unsigned p = 0; p <= kMaxOrder; ++p) {
+    if (p) differenceInPlace(w);
+    const auto bits = significantBits(w);
+    if (bits < bestBits) {
+      second = best, secondBits = bestBits;
+      best = p, bestBits = bits;
+    } else if (bits < secondBits) {
+      second = p, secondBits = bits;
+    }
+  }
+  return {best, second};
 }
 
 // Byte b of value i goes to b·n + i.
@@ -84,10 +138,18 @@ std::string encodeChunk(std::span<const double> values, bool bestOf) {
   std::string shuffled, best;
   unsigned char bestT = stored;
   std::string frame(ZSTD_compressBound(n * 8), '\0');
-  // The transforms are compared at zstd's fastest level; the winner of a chunk
-  // that stays is then compressed at kLevel.
-  const std::initializer_list<Transform> all = {none, delta, xorPrev, delta2}, quick = {delta};
-  for (Transform t : bestOf ? all : quick) {
+  // Candidates: the two orders of difference whose residuals are smallest, and
+  // xor with the previous value; compared at zstd's fastest level, the winner
+  // of a chunk that stays is then compressed at kLevel. A partial chunk (the
+  // next flush rewrites it) takes the first difference at once.
+  std::vector<unsigned> candidates;
+  if (bestOf) {
+    const auto [a, b] = likelyOrders(u);
+    candidates = {zigzag0 + a, zigzag0 + b, xorPrev};
+  } else {
+    candidates = {zigzag0 + 1};
+  }
+  for (unsigned t : candidates) {
     forward(u, t, w);
     shuffle(w, shuffled);
     const std::size_t size =
@@ -95,11 +157,11 @@ std::string encodeChunk(std::span<const double> values, bool bestOf) {
     if (ZSTD_isError(size)) continue;
     if (best.empty() || size < best.size()) {
       best.assign(frame.data(), size);
-      bestT = t;
+      bestT = static_cast<unsigned char>(t);
     }
   }
   if (bestOf && !best.empty()) {
-    forward(u, static_cast<Transform>(bestT), w);
+    forward(u, bestT, w);
     shuffle(w, shuffled);
     const std::size_t size =
         ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
@@ -135,7 +197,7 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
     if (n) std::memcpy(out.data(), p + 2, n * 8);
     return;
   }
-  if (t != none && t != delta && t != xorPrev && t != delta2) throw DbError("series chunk: unknown transform");
+  if (t != none && t != delta && t != xorPrev && t != delta2 && !isZigzag(t)) throw DbError("series chunk: unknown transform");
   std::string shuffled(n * 8, '\0');
   const std::size_t got = ZSTD_decompressDCtx(contexts().d, shuffled.data(), shuffled.size(), p + 2, bytes - 2);
   if (ZSTD_isError(got) || got != n * 8)

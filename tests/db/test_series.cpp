@@ -6,6 +6,7 @@
 #include "robustlab/db/sqlite.hpp"
 
 #include <gtest/gtest.h>
+#include <zstd.h>
 
 #include <bit>
 #include <cmath>
@@ -57,6 +58,50 @@ TEST(SeriesCodec, RoundTripIsBitExactForEveryKindOfValue) {
   // Structure compresses: a time ramp and a constant to a small fraction of 8 bytes a value.
   EXPECT_LT(rl::db::encodeChunk(ramp).size(), ramp.size());
   EXPECT_LT(rl::db::encodeChunk(constant).size(), constant.size() / 20);
+}
+
+// Smooth signals sampled finely (simulated states without noise) are predicted
+// by higher-order differences: well under 2 bytes a value, where first and
+// second differences alone left 4–5.
+TEST(SeriesCodec, SmoothSignalsTakeUnderTwoBytesAValue) {
+  const std::size_t n = rl::db::kSeriesChunkRows;
+  std::vector<double> clean(n), damped(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = 5e-4 * static_cast<double>(i);
+    clean[i] = std::sin(2.0 * t) + 0.3 * std::cos(7.0 * t);
+    damped[i] = 1.0 - std::exp(-3.0 * t) * std::cos(10.0 * t);
+  }
+  expectRoundTrip(clean, "smooth");
+  expectRoundTrip(damped, "damped");
+  EXPECT_LT(rl::db::encodeChunk(clean).size(), 2 * n);
+  EXPECT_LT(rl::db::encodeChunk(damped).size(), 2 * n);
+}
+
+// Chunks written by the first codec (transforms none, delta, xor, second-order
+// delta on the bit patterns, two's complement residuals) still decode.
+TEST(SeriesCodec, ChunksOfTheFirstCodecStillDecode) {
+  std::vector<double> v(3000);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::cos(0.002 * static_cast<double>(i)) * (i % 7 == 0 ? -1.0 : 1.0);
+  const std::size_t n = v.size();
+  std::vector<std::uint64_t> u(n);
+  std::memcpy(u.data(), v.data(), n * 8);
+  for (unsigned char t : {0, 1, 2, 3}) {
+    std::vector<std::uint64_t> w(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint64_t p1 = i >= 1 ? u[i - 1] : 0, p2 = i >= 2 ? u[i - 2] : 0;
+      w[i] = t == 1 ? u[i] - p1 : t == 2 ? u[i] ^ p1 : t == 3 ? u[i] - (2 * p1 - p2) : u[i];
+    }
+    std::string shuffled(n * 8, '\0');
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t b = 0; b < 8; ++b) shuffled[b * n + i] = static_cast<char>((w[i] >> (8 * b)) & 0xff);
+    std::string frame(ZSTD_compressBound(n * 8), '\0');
+    const std::size_t size = ZSTD_compress(frame.data(), frame.size(), shuffled.data(), shuffled.size(), 3);
+    ASSERT_FALSE(ZSTD_isError(size));
+    const std::string blob = std::string{static_cast<char>(1), static_cast<char>(t)} + frame.substr(0, size);
+    std::vector<double> back(n);
+    rl::db::decodeChunk(blob.data(), blob.size(), back);
+    for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(sameBits(v[i], back[i])) << "transform " << int(t) << " at " << i;
+  }
 }
 
 TEST(SeriesCodec, DamagedChunksAreRefusedNotMisread) {

@@ -3,11 +3,13 @@
 // losslessly (bit-exact).
 //
 // Chunk encoding: the float64 bit patterns go through one integer transform —
-// none, delta, xor with the previous value, or second-order delta (the one
-// that compresses best is chosen per chunk) — then a byte shuffle (all first
-// bytes, then all second bytes, …), then zstd. Blob = [1: format 1][1:
-// transform][zstd frame of n·8 bytes]. Only integer arithmetic, so the round
-// trip is exact on any build.
+// a difference of order 0–6 with the residuals zigzag-coded (the two orders
+// whose residuals have the fewest significant bits are tried), or xor with the
+// previous value; the one that compresses best is kept per chunk — then a byte
+// shuffle (all first bytes, then all second bytes, …), then zstd. Blob = [1:
+// format 1][1: transform][zstd frame of n·8 bytes]. Only integer arithmetic,
+// so the round trip is exact on any build. Chunks written before the zigzag
+// transforms (none, delta, xor, second-order delta) still decode.
 //
 // A running run is flushed incrementally: writeSeries(from, to) writes the
 // chunks rows [from, to) touch, the last one possibly partial; the next flush
@@ -29,9 +31,9 @@ namespace rl::db {
 
 inline constexpr std::size_t kSeriesChunkRows = 8192;
 
-// Encodes n values, bit-exact with decodeChunk. `best`: tries every transform
-// and keeps the smallest (for chunks that stay); otherwise only delta, the
-// usual winner, at a faster level (a partial chunk that the next flush rewrites).
+// Encodes n values, bit-exact with decodeChunk. `best`: tries the likely
+// transforms and keeps the smallest (for chunks that stay); otherwise only the
+// first difference at a faster level (a partial chunk that the next flush rewrites).
 std::string encodeChunk(std::span<const double> values, bool best = true);
 // Decodes into `out` (its size is the value count); DbError when the blob is
 // damaged or does not hold out.size() values. Also reads format 0 (raw float64).
