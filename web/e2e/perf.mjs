@@ -118,6 +118,8 @@ try {
     out.long_tasks = m.long.length;
     out.long_task_max_ms = Math.round(Math.max(0, ...m.long.map((e) => e.d)));
     out.long_task_total_ms = Math.round(m.long.reduce((s, e) => s + e.d, 0));
+    // when they happened: seconds since the run started, and how long each took
+    out.long_tasks_at = m.long.map((e) => `${((e.t - t0) / 1000).toFixed(1)} s: ${Math.round(e.d)} ms`);
     out.gain_to_marker_ms = lat;
     out.samples = m.samples;
     out.load_after = os.loadavg();

@@ -291,8 +291,11 @@ try {
 
   await step('plots users choose: remove a plot, add a signal, add the phase portrait with s = 0', async () => {
     await page.click('#plots-menu-btn');
+    // removing one plot keeps the others as they are (they are not built again: that lays out the page)
+    await page.evaluate(() => { document.querySelector('.plot[data-plot="q1"] canvas').__kept = true; });
     await page.click('[data-remove-plot="tau2"]');
     await page.waitForSelector('.plot[data-plot="tau2"]', { state: 'detached' });
+    assert(await page.evaluate(() => document.querySelector('.plot[data-plot="q1"] canvas').__kept === true), 'removing a plot rebuilt the others');
     await page.selectOption('#add-to-e1', 'dq1');
     await page.click('[data-add-series="e1"]');
     await page.waitForFunction(() => /dq1/.test(document.querySelector('.plot[data-plot="e1"] .u-legend')?.textContent ?? ''));
@@ -526,6 +529,7 @@ try {
     const span = () => page.evaluate(() => Number(document.querySelector('#plots').dataset.xmax) - Number(document.querySelector('#plots').dataset.xmin));
     const full = await span();
     const over = page.locator('#plots .plot').first().locator('.u-over');
+    await over.scrollIntoViewIfNeeded();
     const box = await over.boundingBox();
     await page.mouse.move(box.x + box.width * 0.2, box.y + box.height / 2);
     await page.mouse.down();

@@ -93,24 +93,51 @@ export class PlotGroup {
   }
 
   setDefs(defs: PlotDef[]): void {
-    for (const p of this.time) p.u.destroy();
-    this.io.disconnect();
-    this.time = [];
-    this.xy = [];
-    this.root.replaceChildren();
-    this.colors = themeColors();
+    const colors = themeColors();
     const n = defs.filter((d) => d.kind === 'time').length;
-    this.plotHeight = n > 10 ? this.baseHeight - 30 : this.baseHeight;
+    const height = n > 10 ? this.baseHeight - 30 : this.baseHeight;
+    // Time plots whose definition, colours and height stay are kept as they are: adding or
+    // removing one plot does not rebuild the others (each new uPlot lays the page out again).
+    const reusable = new Map<string, TimeEntry[]>();
+    if (JSON.stringify(colors) === JSON.stringify(this.colors) && height === this.plotHeight)
+      for (const p of this.time) {
+        const key = JSON.stringify(p.def);
+        reusable.set(key, [...(reusable.get(key) ?? []), p]);
+      }
+    const kept = new Set<TimeEntry>();
+    const cells: HTMLElement[] = [];
+    const time: TimeEntry[] = [];
+    const xy: { plot: XYPlot; visible: boolean }[] = [];
+    this.colors = colors;
+    this.plotHeight = height;
+    for (const x of this.xy) this.io.unobserve(x.plot.cell);
     for (const d of defs) {
-      if (d.kind === 'time') this.time.push(this.makePlot(d));
-      else {
+      if (d.kind === 'time') {
+        const old = reusable.get(JSON.stringify(d))?.shift();
+        const entry = old ?? this.makePlot(d as TimePlotDef);
+        if (old) kept.add(old);
+        time.push(entry);
+        cells.push(entry.cell);
+      } else {
         const p = new XYPlot(d as XYPlotDef, this.plotHeight);
         this.root.appendChild(p.cell);
         p.setWidth(p.cell.clientWidth - 8 || 300);
-        this.xy.push({ plot: p, visible: true });
+        xy.push({ plot: p, visible: true });
         this.io.observe(p.cell);
+        cells.push(p.cell);
       }
     }
+    for (const p of this.time)
+      if (!kept.has(p)) {
+        this.io.unobserve(p.cell);
+        p.u.destroy();
+      }
+    this.time = time;
+    this.xy = xy;
+    this.root.replaceChildren(...cells);
+    // A kept plot may have moved, or been laid out while its view was hidden: its pointer
+    // geometry is measured again on the next pointer event.
+    for (const p of kept) p.u.syncRect(true);
     this.dirty = true;
   }
 
