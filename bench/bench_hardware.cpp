@@ -58,6 +58,7 @@ static void BM_BusCycle(benchmark::State& st) {
   SerialPort port(emu.path(), units::baudFromValue(units::baudValueFor(bps).value_or(1)));
   Bus bus(port);
   bus.config().returnDelay = rd * 1e-6;
+  bus.config().spinWait = defaultSpinWait(bps);  // as labd's arm backend sets it
   int k = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : st) cycle(bus, k++);
@@ -87,6 +88,7 @@ static void BM_ArmPlantStep(benchmark::State& st) {
   SerialPort port(emu.path(), units::baudFromValue(units::baudValueFor(bps).value_or(1)));
   Bus bus(port);
   bus.config().returnDelay = rd * 1e-6;
+  bus.config().spinWait = defaultSpinWait(bps);
   auto cfg = ArmConfig::coolArm();
   cfg.baud = units::baudFromValue(units::baudValueFor(bps).value_or(1));
   cfg.returnDelayUs = rd;

@@ -1,5 +1,6 @@
 #include "robustlab/hardware/bus.hpp"
 
+#include <algorithm>
 #include <array>
 
 namespace rl::hw {
@@ -20,6 +21,10 @@ std::vector<double> standardScanBauds() {
   std::vector<double> out;
   for (int v : {1, 3, 4, 7, 9, 16, 34, 103, 207}) out.push_back(units::baudFromValue(static_cast<std::uint8_t>(v)));
   return out;
+}
+
+std::chrono::microseconds defaultSpinWait(double bps) noexcept {
+  return bps >= 500'000 ? std::chrono::microseconds(60) : std::chrono::microseconds(0);
 }
 
 Bus::Bus(ByteStream& stream, BusConfig config) : stream_(stream), config_(config) {}
@@ -120,6 +125,12 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
 
     const auto deadline = sent + backlog + timeoutFor(request.size, replyParams + 6) +
                           (config_.echo ? ownWire : Clock::duration::zero());
+    // Low latency: asleep until shortly before the reply should be complete, then watching the line.
+    const bool spin = config_.spinWait.count() > 0 && scanMargin_.count() < 0;
+    const auto expectedEnd =
+        sent + backlog + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(transactionTime(request.size, replyParams + 6)));
+    const auto spinEnd = expectedEnd + 4 * config_.spinWait;
+    if (spin) stream_.sleepUntil(expectedEnd - config_.spinWait);
     bool corrupted = false;
     bool done = false;
     Reply result{BusStatus::timeout, 0};
@@ -128,7 +139,9 @@ Reply Bus::transact(const proto::Frame& request, std::uint8_t id, bool expectRep
       const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - now);
       const bool expired = left.count() <= 0;
       if (!expired) {
-        long r = stream_.read(rx, left);
+        long r = spin && now < spinEnd
+                     ? stream_.readBusy(rx, std::min(left, std::chrono::ceil<std::chrono::microseconds>(spinEnd - now)))
+                     : stream_.read(rx, left);
         if (r < 0) {
           ++stats_.ioErrors;
           result.status = BusStatus::io_error;

@@ -560,16 +560,31 @@ void PtyEmulator::loop() {
     std::vector<std::uint8_t> bytes;
   };
   std::vector<Pending> pending;
+  // A servo's controller answers within microseconds of a request's last byte; a thread woken
+  // from poll() takes tens of microseconds. While the bus is busy (within kBusyWindow of the last
+  // bytes either way) the next request is looked for without sleeping; an idle bus waits in poll().
+  constexpr double kBusyWindow = 2e-3;
+  double lastBytes = -1.0;
   while (running_.load()) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       core_.advanceTo(now());
     }
-    struct pollfd p {fd, POLLIN, 0};
-    const int r = ::poll(&p, 1, 2);
-    if (r <= 0 || !(p.revents & POLLIN)) continue;
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n <= 0) continue;
+    ssize_t n = 0;
+    if (lastBytes >= 0 && now() - lastBytes < kBusyWindow) {
+      n = ::read(fd, buf, sizeof buf);
+      if (n <= 0) {
+        std::this_thread::yield();
+        continue;
+      }
+    } else {
+      struct pollfd p {fd, POLLIN, 0};
+      const int r = ::poll(&p, 1, 2);
+      if (r <= 0 || !(p.revents & POLLIN)) continue;
+      n = ::read(fd, buf, sizeof buf);
+      if (n <= 0) continue;
+    }
+    lastBytes = now();
     bytesIn_ += static_cast<std::uint64_t>(n);
     const long lb = ttyBaud(pty_.slaveFd());
     const double lineBaud = lb > 0 ? static_cast<double>(lb) : 1'000'000.0;
@@ -618,6 +633,7 @@ void PtyEmulator::loop() {
         if (w > 0) off += static_cast<std::size_t>(w);
         else if (w < 0 && errno != EAGAIN && errno != EINTR) break;
       }
+      lastBytes = now();
       continue;
     }
     // Byte-timed replies: byte k is written once its last bit would be on the wire.
@@ -637,6 +653,7 @@ void PtyEmulator::loop() {
         waitUntil(t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(next)));
       }
     }
+    if (!pending.empty()) lastBytes = now();
   }
 }
 

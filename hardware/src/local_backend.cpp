@@ -134,6 +134,7 @@ void LocalHardwareBackend::openLocked() {
   else if (latencyTimerMs_ > 0)
     bc.usbLatency = std::chrono::milliseconds(latencyTimerMs_);
   bc.returnDelay = config_.returnDelayUs * 1e-6;
+  if (bc.usbLatency.count() == 0) bc.spinWait = defaultSpinWait(config_.baud);  // a latency timer batches the bytes anyway
   bus_ = std::make_unique<Bus>(*serial_, bc);
   signalSlot_ = registerSignalTorqueOff(serial_->fd());
   echo_ = bus_->detectEcho();

@@ -13,6 +13,7 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 #include <fstream>
 
 namespace rl::hw {
@@ -176,6 +177,20 @@ long SerialPort::read(std::span<std::uint8_t> buf, std::chrono::microseconds tim
     if (timeout.count() <= 0) timeout = std::chrono::microseconds(0);
   }
 }
+
+long SerialPort::readBusy(std::span<std::uint8_t> buf, std::chrono::microseconds timeout) noexcept {
+  if (buf.empty()) return 0;
+  const auto until = Clock::now() + timeout;
+  for (;;) {
+    const ssize_t r = ::read(fd_, buf.data(), buf.size());
+    if (r > 0) return static_cast<long>(r);
+    if (r < 0 && errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) return fail(errno);
+    if (Clock::now() >= until) return 0;
+    std::this_thread::yield();
+  }
+}
+
+void SerialPort::sleepUntil(Clock::time_point t) noexcept { std::this_thread::sleep_until(t); }
 
 void SerialPort::discardInput() noexcept {
   tcflush(fd_, TCIFLUSH);

@@ -119,6 +119,42 @@ TEST(PtySession, FaultInjectionOverThePty) {
   EXPECT_GT(bus.stats().checksumErrors, 10u);
 }
 
+// Low-latency waiting (BusConfig::spinWait, what labd uses at 1 Mbps): asleep through most of an
+// exchange, watching the line near its expected end. Replies read the same through faults and
+// retries, and a servo that does not answer still times out at the deadline, not at the busy window's end.
+TEST(PtySession, LowLatencyWaitingReadsTheSameAndStillTimesOut) {
+  EXPECT_EQ(defaultSpinWait(1'000'000), 60us);
+  EXPECT_EQ(defaultSpinWait(57'600), 0us);
+  EmulatorConfig c;
+  c.faults.badChecksum = 0.2;
+  c.faults.garbageBefore = 0.2;
+  c.faults.dropReply = 0.05;
+  c.faults.seed = 5;
+  PtyEmulator emu(c);
+  emu.start();
+  SerialPort port(emu.path(), 1'000'000);
+  BusConfig bc;
+  bc.latencyMargin = 3ms;
+  bc.spinWait = defaultSpinWait(1'000'000);
+  Bus bus(port, bc);
+  int ok = 0, wrong = 0;
+  for (int k = 0; k < 300; ++k) {
+    std::uint16_t p = 0;
+    if (bus.read16(static_cast<std::uint8_t>(1 + k % 3), addr::present_position, p).ok()) {
+      ++ok;
+      if (p != 512) ++wrong;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(ok, 280);
+  EXPECT_GT(bus.stats().checksumErrors, 10u);
+  bus.config().retries = 0;
+  const auto t0 = Clock::now();
+  std::uint16_t p = 0;
+  EXPECT_EQ(bus.read16(9, addr::present_position, p).status, BusStatus::timeout);
+  EXPECT_GE(secondsSince(t0), 0.003);  // the 3 ms margin, not the 240 µs busy window
+}
+
 TEST(PtySession, ClosedLoopDirectPositionThroughTheDriver) {
   EmulatorConfig c;
   PtyEmulator emu(c);

@@ -66,7 +66,15 @@ struct BusConfig {
   int retries = 2;                                // extra attempts after the first
   std::uint8_t statusReturnLevel = 2;             // 0: ping only, 1: +read, 2: all
   bool echo = false;                              // the adapter echoes what we send (detectEcho())
+  // Low latency: sleep through most of an exchange, then watch the line without sleeping from
+  // spinWait before the reply's expected end (to 4 × spinWait after it), so that no OS wake-up
+  // delays the next request. Costs CPU for that window; 0 = always sleep. defaultSpinWait(bps).
+  std::chrono::microseconds spinWait{0};
 };
+
+// What labd uses at a line rate: 60 µs at 500 kbps and above (where wake-ups are a
+// large part of a cycle), 0 below (where the bytes are).
+std::chrono::microseconds defaultSpinWait(double bps) noexcept;
 
 struct BusStats {
   std::uint64_t transactions = 0;

@@ -47,6 +47,13 @@ class ByteStream {
   }
   // The OS file descriptor (for async-signal-safe torque-off), −1 if none.
   virtual int nativeHandle() const noexcept { return -1; }
+  // Low-latency waiting (BusConfig::spinWait). sleepUntil: sleeps until `t`
+  // without waking for bytes that arrive meanwhile (they are kept for read).
+  // readBusy: like read, but watches the device without sleeping, so no OS
+  // wake-up stands between a byte's arrival and the caller (costs CPU while it
+  // waits). In-process wires: no sleep, and read().
+  virtual void sleepUntil(std::chrono::steady_clock::time_point) noexcept {}
+  virtual long readBusy(std::span<std::uint8_t> buf, std::chrono::microseconds timeout) noexcept { return read(buf, timeout); }
 };
 
 class TransportError : public std::runtime_error {
@@ -84,6 +91,8 @@ class SerialPort final : public ByteStream {
 
   long write(std::span<const std::uint8_t> bytes) noexcept override;
   long read(std::span<std::uint8_t> buf, std::chrono::microseconds timeout) noexcept override;
+  long readBusy(std::span<std::uint8_t> buf, std::chrono::microseconds timeout) noexcept override;
+  void sleepUntil(std::chrono::steady_clock::time_point t) noexcept override;
   void discardInput() noexcept override;
   double baud() const noexcept override { return baud_; }
   bool setBaud(double bps) noexcept override;
