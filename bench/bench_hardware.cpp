@@ -71,6 +71,8 @@ static void BM_BusCycle(benchmark::State& st) {
   st.counters["x_floor"] = perCycle / floor;
   st.counters["failures"] = static_cast<double>(bus.stats().failures);
   st.counters["retries"] = static_cast<double>(bus.stats().retries);
+  st.counters["timeouts"] = static_cast<double>(bus.stats().timeouts);
+  st.counters["bad"] = static_cast<double>(bus.stats().badReplies + bus.stats().checksumErrors + bus.stats().garbageBytes);
 }
 BENCHMARK(BM_BusCycle)
     ->Args({1'000'000, 0})

@@ -563,7 +563,7 @@ void PtyEmulator::loop() {
   // A servo's controller answers within microseconds of a request's last byte; a thread woken
   // from poll() takes tens of microseconds. While the bus is busy (within kBusyWindow of the last
   // bytes either way) the next request is looked for without sleeping; an idle bus waits in poll().
-  constexpr double kBusyWindow = 2e-3;
+  constexpr double kBusyWindow = 300e-6;  // covers the host's turn-around between requests, not the idle rest of a period
   double lastBytes = -1.0;
   while (running_.load()) {
     {
