@@ -287,7 +287,7 @@ TEST_F(Walk, WebSocketUpgradesFollowTheTable) {
   EXPECT_EQ(upgradeStatus(port(), ws(b), aliceToken), 403);
   EXPECT_EQ(upgradeStatus(port(), ws(c), creds_[alice]), 101) << "a shared run";
   EXPECT_EQ(upgradeStatus(port(), ws(a), {}), 401) << "anonymous";
-  EXPECT_EQ(upgradeStatus(port(), ws(a), {"rl_session=forged"}), 401);
+  EXPECT_EQ(upgradeStatus(port(), ws(a), Creds{"rl_session=forged", ""}), 401);
   EXPECT_EQ(upgradeStatus(port(), ws(a), creds_[teach]), 101) << "their class";
   EXPECT_EQ(upgradeStatus(port(), ws(a), creds_[olga]), 403) << "observers: shared only";
   EXPECT_EQ(upgradeStatus(port(), ws(c), creds_[olga]), 101);
