@@ -358,7 +358,10 @@ TEST(LabdMemory, ReplaysOfAStoredRunShareOneCopy) {
   for (int i = 0; i < 40; ++i) clients.push_back(std::make_unique<WsClient>(p, "/ws/runs/" + std::to_string(id), "", 8192));
   std::this_thread::sleep_for(std::chrono::milliseconds(2000));
   const double during = rssMiB(d.pid());
-  EXPECT_LT(during - before, 150) << "RSS went from " << before << " to " << during << " MiB with 40 idle replays";
+  // Shared: one copy of the 17 MiB series, not one each (40 × 17 MiB = 680 MiB). What each idle client
+  // may hold is its queue of frames until its pace is known, up to 4 MiB (the streamer's
+  // unmeasuredQueueBytes): 160 MiB for 40, measured here at 130–185 MiB in all.
+  EXPECT_LT(during - before, 40 * 4 + 80) << "RSS went from " << before << " to " << during << " MiB with 40 idle replays";
   EXPECT_EQ(get(p, "/api/health").status, 200);
 }
 
