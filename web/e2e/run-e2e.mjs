@@ -413,6 +413,8 @@ try {
     assert(gains(a).length === 2, `the live run has ${gains(a).length} gain changes: ${JSON.stringify(a.events)}`);
     assert(JSON.stringify(gains(a)) === JSON.stringify(gains(b)), `run again changed the gain changes: ${JSON.stringify(gains(a))} → ${JSON.stringify(gains(b))}`);
     assert(b.events.filter((e) => e.kind === 'gain').every((e) => e.scheduled === true), 'the repeated changes are not marked as scheduled');
+    const legend = await page.$$eval('#events li.event[data-event="k"] .ev-change', (l) => l.map((x) => x.textContent));
+    assert(legend.length === 2 && legend.every((x) => /\(scheduled\)$/.test(x ?? '')), `the events legend does not say the changes were scheduled: ${legend}`);
     assert(JSON.stringify(a.metrics) === JSON.stringify(b.metrics), 'the repeated run\'s metrics differ from the run it repeats');
   });
 

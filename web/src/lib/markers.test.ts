@@ -20,6 +20,10 @@ describe('event markers (findings 3 and 9)', () => {
     expect(m[2].text).toBe('k: 3, 4 → 10, 4');
     expect(m[0].text).toContain('joint 2');
   });
+  it('says which gain changes were scheduled (Run again repeating a run)', () => {
+    const m = markerEvents([{ t: 1, kind: 'gain', name: 'k', old: [3, 4], new: [6, 4], scheduled: true } as never, { t: 2, name: 'k', old: [6, 4], new: [7, 4] }], []);
+    expect(m.map((x) => x.text)).toEqual(['k: 3, 4 → 6, 4 (scheduled)', 'k: 6, 4 → 7, 4']);
+  });
   it('leaves out plant changes beyond the run', () => {
     expect(markerEvents([], plant, 20)).toEqual([]);
   });

@@ -54,10 +54,11 @@ export function markerEvents(events: (RunEvent & Record<string, unknown>)[], pla
   for (const e of events) {
     const kind = eventKind(e as RunEvent & { kind?: string });
     let text: string;
-    if (kind === 'gain') text = `${e.name}: ${list(e.old)} → ${list(e.new)}`;
+    // A change the start request scheduled ("Run again" repeating a run's changes) says so.
+    if (kind === 'gain') text = `${e.name}: ${list(e.old)} → ${list(e.new)}${e.scheduled === true ? ' (scheduled)' : ''}`;
     else {
       const extra = Object.entries(e)
-        .filter(([k, v]) => !['t', 'kind', 'name', 'old', 'new'].includes(k) && v !== null && v !== undefined && typeof v !== 'object')
+        .filter(([k, v]) => !['t', 'kind', 'name', 'old', 'new', 'scheduled'].includes(k) && v !== null && v !== undefined && typeof v !== 'object')
         .map(([k, v]) => `${k} ${typeof v === 'number' ? num(v) : String(v)}`);
       text = [e.name || kind, ...extra].join(' · ');
     }
