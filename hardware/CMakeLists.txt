@@ -14,6 +14,7 @@ add_library(robustlab_hardware
   src/torque.cpp
   src/realtime.cpp
   src/emulator.cpp
+  src/pty_emulator.cpp
   src/arm_config.cpp
   src/arm_status.cpp
   src/safety.cpp

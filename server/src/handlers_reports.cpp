@@ -59,8 +59,11 @@ json gradeOfSubmission(const db::Submission& s) {
 }
 
 // A run started for an exercise's task: the exercise and task it was for and,
-// once handed in, the grade of its latest submission.
-void addExercise(ApiServices& svc, long long runId, json& j) {
+// once handed in, the grade of its latest submission — for the student whose
+// run it is and for those who grade their class (another reader of the run,
+// were it shared, sees no grade).
+void addExercise(ApiServices& svc, const RouteContext& ctx, const db::RunRecord& run, json& j) {
+  const long long runId = run.id;
   const auto attempt = db::attemptOf(svc.db, runId);
   if (!attempt) return;
   std::string exercise = attempt->exercise, task = attempt->task;
@@ -74,18 +77,21 @@ void addExercise(ApiServices& svc, long long runId, json& j) {
   j["task"] = task;
   db::SubmissionFilter f;
   f.runId = runId;
+  const bool mayReadGrade = (ctx.principal.signedIn() && ctx.principal.id == run.ownerId) ||
+                            ctx.mayOn(Action::grade_exercise, ResourceOwner{run.ownerId, run.className, false});
+  if (!mayReadGrade) return;
   const auto subs = db::listSubmissions(svc.db, f);  // newest first
   if (!subs.empty()) j["grade"] = gradeOfSubmission(subs.front());
 }
 
 // The run's detail for a report: the record plus its tags and notes, and its
 // exercise and grade when it was an attempt at one.
-json reportDetail(ApiServices& svc, const RunData& d) {
+json reportDetail(ApiServices& svc, const RouteContext& ctx, const RunData& d) {
   json j = detailJson(d.record);
   const auto a = db::getAnnotations(svc.db, d.record.id);
   if (!a.notes.empty()) j["report_notes"] = a.notes;
   if (!a.tags.empty()) j["tags"] = a.tags;
-  addExercise(svc, d.record.id, j);
+  addExercise(svc, ctx, d.record, j);
   return j;
 }
 
@@ -123,7 +129,7 @@ std::vector<ReportRun> compareInput(ApiServices& svc, RouteContext& ctx, std::ve
   if (data.size() < 2)
     throw ApiError(400, "out_of_range", "a comparison report needs 2 to 8 runs; got " + std::to_string(data.size()));
   std::vector<ReportRun> rr;
-  for (const auto& d : data) rr.push_back({reportDetail(svc, d), &d.series(), d.rows()});
+  for (const auto& d : data) rr.push_back({reportDetail(svc, ctx, d), &d.series(), d.rows()});
   return rr;
 }
 
@@ -142,13 +148,13 @@ Response getRunReport(ApiServices& svc, RouteContext& ctx) {
   const auto opt = reportOptions(ctx);
   auto d = runData(svc, ctx.idParam(), true);
   return withBody("text/html; charset=utf-8",
-                  runReportHtml({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt));
+                  runReportHtml({reportDetail(svc, ctx, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt));
 }
 
 Response getRunReportPdf(ApiServices& svc, RouteContext& ctx) {
   const auto opt = reportOptions(ctx);
   auto d = runData(svc, ctx.idParam(), true);
-  const auto html = runReportHtml({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt);
+  const auto html = runReportHtml({reportDetail(svc, ctx, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario), opt);
   return pdfResponse(html, "run-" + std::to_string(d.record.id) + "-report.pdf");
 }
 
@@ -156,7 +162,7 @@ Response getRunMat(ApiServices& svc, RouteContext& ctx) {
   auto d = runData(svc, ctx.idParam(), true);
   try {
     return attachment(withBody("application/x-matlab-data",
-                               runMatBytes({reportDetail(svc, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario))),
+                               runMatBytes({reportDetail(svc, ctx, d), &d.series(), d.rows()}, svc.lib.find(d.record.scenario))),
                       "run-" + std::to_string(d.record.id) + ".mat");
   } catch (const std::runtime_error& e) {
     throw ApiError(500, "export_failed", e.what());

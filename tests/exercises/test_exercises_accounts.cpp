@@ -85,6 +85,17 @@ TEST_F(ExercisesAccounts, StudentsSubmitTheirOwnInstructorsGradeTheirClass) {
   EXPECT_TRUE(sub.at("passed").get<bool>());
   const long long sid = sub.at("id");
 
+  // The run's report carries the grade for Alice and for her class's instructor; Bob cannot read it.
+  const std::string report = "/api/runs/" + std::to_string(run) + "/report.html";
+  for (const char* who : {"alice", "carol"}) {
+    const auto rep = call(who, "GET", report);
+    ASSERT_EQ(rep.status, 200) << who << " " << rep.body;
+    EXPECT_NE(rep.body.find("<h2>Grade</h2>"), std::string::npos) << who;
+    EXPECT_NE(rep.body.find("of 7 — passed"), std::string::npos) << who;
+  }
+  const int bobStatus = call("bob", "GET", report).status;
+  EXPECT_TRUE(bobStatus == 403 || bobStatus == 404) << bobStatus;
+
   // Bob sees his own standing only, not Alice's submission.
   EXPECT_EQ(call("bob", "GET", "/api/submissions/" + std::to_string(sid)).status, 404);
   auto mine = call("bob", "GET", "/api/exercises/03-robustness/submissions").j();

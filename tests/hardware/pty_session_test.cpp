@@ -94,18 +94,19 @@ TEST(PtySession, ReadsAndSyncWrites) {
   EXPECT_LE(bus.stats().failures, 1u);  // OS scheduling on a loaded machine
 }
 
-TEST(PtySession, FaultInjectionOverThePty) {
+namespace {
+// A bus with bad checksums, garbage before replies and dropped replies.
+EmulatorConfig faultyBus() {
   EmulatorConfig c;
   c.faults.badChecksum = 0.2;
   c.faults.garbageBefore = 0.2;
   c.faults.dropReply = 0.05;
   c.faults.seed = 5;
-  PtyEmulator emu(c);
-  emu.start();
-  SerialPort port(emu.path(), 1'000'000);
-  BusConfig bc;
-  bc.latencyMargin = 3ms;
-  Bus bus(port, bc);
+  return c;
+}
+
+// 300 position reads over it: none may be wrong, retries must recover nearly all.
+void expectFaultsRecovered(Bus& bus) {
   int ok = 0, wrong = 0;
   for (int k = 0; k < 300; ++k) {
     std::uint16_t p = 0;
@@ -118,6 +119,17 @@ TEST(PtySession, FaultInjectionOverThePty) {
   EXPECT_GT(ok, 280);  // retries recover
   EXPECT_GT(bus.stats().checksumErrors, 10u);
 }
+}  // namespace
+
+TEST(PtySession, FaultInjectionOverThePty) {
+  PtyEmulator emu(faultyBus());
+  emu.start();
+  SerialPort port(emu.path(), 1'000'000);
+  BusConfig bc;
+  bc.latencyMargin = 3ms;
+  Bus bus(port, bc);
+  expectFaultsRecovered(bus);
+}
 
 // Low-latency waiting (BusConfig::spinWait, what labd uses at 1 Mbps): asleep through most of an
 // exchange, watching the line near its expected end. Replies read the same through faults and
@@ -125,29 +137,14 @@ TEST(PtySession, FaultInjectionOverThePty) {
 TEST(PtySession, LowLatencyWaitingReadsTheSameAndStillTimesOut) {
   EXPECT_EQ(defaultSpinWait(1'000'000), 60us);
   EXPECT_EQ(defaultSpinWait(57'600), 0us);
-  EmulatorConfig c;
-  c.faults.badChecksum = 0.2;
-  c.faults.garbageBefore = 0.2;
-  c.faults.dropReply = 0.05;
-  c.faults.seed = 5;
-  PtyEmulator emu(c);
+  PtyEmulator emu(faultyBus());
   emu.start();
   SerialPort port(emu.path(), 1'000'000);
   BusConfig bc;
   bc.latencyMargin = 3ms;
   bc.spinWait = defaultSpinWait(1'000'000);
   Bus bus(port, bc);
-  int ok = 0, wrong = 0;
-  for (int k = 0; k < 300; ++k) {
-    std::uint16_t p = 0;
-    if (bus.read16(static_cast<std::uint8_t>(1 + k % 3), addr::present_position, p).ok()) {
-      ++ok;
-      if (p != 512) ++wrong;
-    }
-  }
-  EXPECT_EQ(wrong, 0);
-  EXPECT_GT(ok, 280);
-  EXPECT_GT(bus.stats().checksumErrors, 10u);
+  expectFaultsRecovered(bus);
   bus.config().retries = 0;
   const auto t0 = Clock::now();
   std::uint16_t p = 0;

@@ -25,6 +25,11 @@ const runsTotal = async () => (await (await fetch(`${server.base}/api/runs?limit
 const getRun = async (id) => (await fetch(`${server.base}/api/runs/${id}`)).json();
 const kBox = (page, i = 0) => page.locator('[data-field="k"] input.num-in').nth(i);
 const runId = async (page) => Number(await page.getAttribute('.run-title[data-run-id]', 'data-run-id'));
+/** Waits until the page shows a run newer than `prev`; returns its id. */
+const newRunAfter = async (page, prev) => {
+  await page.waitForFunction((p) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > p, prev);
+  return runId(page);
+};
 const samples = (page) => page.evaluate(() => Number(document.querySelector('#plots')?.dataset.samples ?? 0));
 const inViewport = (page, sel) =>
   page.evaluate((s) => {
@@ -363,8 +368,7 @@ try {
     // the run on screen before Start (the arm view's run): the new run's id is above it
     const shown = await runId(page);
     await page.click('#start');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, shown);
-    run2 = await runId(page);
+    run2 = await newRunAfter(page, shown);
     await waitStatus(page, 'completed');
     // change the set-up, then reopen the run from history
     await page.fill('#duration', '9');
@@ -376,8 +380,7 @@ try {
     assert((await page.inputValue('#seed')) === '7', 'seed not restored');
     assert(await page.isChecked('#mode-fast'), 'mode not restored');
     await page.click('#run-again');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, run2);
-    const run3 = await runId(page);
+    const run3 = await newRunAfter(page, run2);
     await waitStatus(page, 'completed');
     const [a, b] = [await getRun(run2), await getRun(run3)];
     for (const k of ['scenario', 'controller', 'duration', 'mode', 'seed', 'backend']) assert(JSON.stringify(a[k]) === JSON.stringify(b[k]), `run again changed ${k}: ${a[k]} → ${b[k]}`);
@@ -393,8 +396,7 @@ try {
     await page.waitForTimeout(300);
     const shown = await runId(page);
     await page.click('#start');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, shown);
-    const live = await runId(page);
+    const live = await newRunAfter(page, shown);
     await waitStatus(page, 'running');
     for (const v of ['5', '7']) {
       const n = await page.locator('#events li.event[data-event="k"]').count();
@@ -405,8 +407,7 @@ try {
     }
     await waitStatus(page, 'completed');
     await page.click('#run-again');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, live);
-    const again = await runId(page);
+    const again = await newRunAfter(page, live);
     await waitStatus(page, 'completed');
     const gains = (r) => r.events.filter((e) => (e.kind ?? 'gain') === 'gain').map((e) => ({ t: e.t, name: e.name, new: e.new }));
     const [a, b] = [await getRun(live), await getRun(again)];
@@ -427,8 +428,7 @@ try {
     await page.click('#start');
     await page.waitForSelector('dialog[open], #runbar .badge[data-status="running"], #runbar .badge[data-status="completed"]');
     if (await page.locator('dialog[open] [data-action="confirm"]').count()) await page.click('dialog[open] [data-action="confirm"]');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, before);
-    const first = await runId(page);
+    const first = await newRunAfter(page, before);
     await waitStatus(page, 'completed', 60000);
     for (const id of ['task-x1', 'task-ex1', 'task-f1', 'task-x3', 'task-ex3', 'task-f3']) assert(await page.locator(`[data-plot="${id}"]`).count(), `no plot ${id} on a task-space run`);
     const unit = await page.textContent('[data-plot="task-f3"] .plot-title');
@@ -457,8 +457,7 @@ try {
     await p2.evaluate(() => localStorage.removeItem('rl.arm.renderer'));
     await p2.close();
     await page.click('#run-again');
-    await page.waitForFunction((prev) => Number(document.querySelector('.run-title[data-run-id]')?.getAttribute('data-run-id')) > prev, first);
-    const again = await runId(page);
+    const again = await newRunAfter(page, first);
     await waitStatus(page, 'completed', 60000);
     const [a, b] = [await getRun(first), await getRun(again)];
     for (const k of ['scenario', 'controller', 'variant', 'ideal', 'duration', 'mode', 'seed']) assert(JSON.stringify(a[k]) === JSON.stringify(b[k]), `run again changed ${k}: ${a[k]} → ${b[k]}`);
