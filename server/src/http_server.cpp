@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <iostream>
 #include <thread>
+#include <vector>
 
 namespace rl::server {
 
@@ -36,14 +37,23 @@ void ConnectionTracker::removeHttp(std::list<std::weak_ptr<TrackedSession>>::ite
 
 bool ConnectionTracker::evictIdle() {
   std::shared_ptr<TrackedSession> victim;
+  // The sessions looked at are released only after the lock: one that ended
+  // meanwhile on another thread is destroyed here, and its destructor takes
+  // the lock (removeHttp) — under the lock that was a deadlock of the acceptor.
+  std::vector<std::shared_ptr<TrackedSession>> seen;
   {
     std::lock_guard lock(mutex_);
-    for (auto& w : http_)
-      if (auto s = w.lock(); s && s->idle()) {
+    for (auto& w : http_) {
+      auto s = w.lock();
+      if (!s) continue;
+      if (s->idle()) {
         victim = std::move(s);
         break;
       }
+      seen.push_back(std::move(s));
+    }
   }
+  seen.clear();
   if (!victim) return false;
   victim->closeIfIdle();
   return true;

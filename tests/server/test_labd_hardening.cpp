@@ -6,6 +6,8 @@
 
 #include "robustlab/db/database.hpp"
 
+#include "../../server/src/sessions.hpp"
+
 #include <sqlite3.h>
 
 #include <gtest/gtest.h>
@@ -452,6 +454,45 @@ TEST(LabdRuns, SpeedHasAFloorAndStopWakesASlowRun) {
 
 // ---------------------------------------------------------------------------
 // Item 7: out of file descriptors.
+
+// The acceptor hung for good (1 run in 8 of the test below): making room, the
+// tracker looked at a busy session whose connection ended on another thread at
+// that moment; the tracker's reference was then the last, and the session's
+// destructor took the tracker's lock, already held. Here the session ends
+// exactly then, every time.
+namespace {
+
+class EndsWhileLookedAt : public rl::server::TrackedSession {
+ public:
+  std::shared_ptr<EndsWhileLookedAt>* owner = nullptr;
+  std::shared_ptr<rl::server::ConnectionTracker> tracker;
+  std::list<std::weak_ptr<rl::server::TrackedSession>>::iterator it;
+  ~EndsWhileLookedAt() override { tracker->removeHttp(it); }
+  bool idle() const override {
+    owner->reset();  // the connection ends on another thread: the tracker holds the last reference
+    return false;
+  }
+  void closeIfIdle() override {}
+};
+
+}  // namespace
+
+TEST(LabdConnections, MakingRoomWhileABusyConnectionEndsDoesNotDeadlock) {
+  auto tracker = std::make_shared<rl::server::ConnectionTracker>(4);
+  auto session = std::make_shared<EndsWhileLookedAt>();
+  session->owner = &session;
+  session->tracker = tracker;
+  session->it = tracker->addHttp(session);
+  ASSERT_EQ(tracker->count(), 1u);
+  auto done = std::make_shared<std::atomic<int>>(-1);
+  std::thread([tracker, done] { *done = tracker->evictIdle() ? 1 : 0; }).detach();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (*done < 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_GE(done->load(), 0) << "evictIdle deadlocked on the tracker's own lock";
+  EXPECT_EQ(done->load(), 0) << "no session was idle";
+  EXPECT_EQ(tracker->count(), 0u) << "the ended session left the tracker";
+}
 
 TEST(LabdConnections, OutOfDescriptorsDoesNotSpinAndHealthStillAnswers) {
   Labd d(tempDb("nofile"), {}, [] {
