@@ -1,4 +1,5 @@
 #include "robustlab/lab/metrics.hpp"
+#include "robustlab/lab/recorder.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -24,9 +25,10 @@ std::vector<const Metric*> ordered(const JointMetrics& m) {
 }
 
 // Linear interpolation of the time at which x crosses `level` between samples i−1 and i.
-double crossing(std::span<const double> t, std::span<const double> x, std::size_t i, double level) {
+template <class T, class X>
+double crossing(const T& t, const X& x, std::size_t i, double level) {
   if (i == 0) return t[0];
-  const double x0 = x[i - 1], x1 = x[i];
+  const double x0 = x(i - 1), x1 = x(i);
   if (x1 == x0) return t[i];
   const double a = (level - x0) / (x1 - x0);
   return t[i - 1] + std::clamp(a, 0.0, 1.0) * (t[i] - t[i - 1]);
@@ -34,14 +36,16 @@ double crossing(std::span<const double> t, std::span<const double> x, std::size_
 
 // Rise, peak/overshoot, undershoot and settling of a normalised signal
 // p(t) that goes from 0 towards 1 (the target), starting at index i0.
-void transient(std::span<const double> t, const std::vector<double>& p, std::size_t i0, double band, double scale,
-               double tStart, JointMetrics& m) {
-  const std::size_t n = p.size();
+// `p(i)` gives the normalised signal at sample i (computed on the fly from the
+// run's columns: nothing is copied); n samples.
+template <class T, class P>
+void transient(const T& t, const P& p, std::size_t n, std::size_t i0, double band, double scale, double tStart,
+               JointMetrics& m) {
   // Rise time 10% → 90%.
   std::size_t i10 = n, i90 = n;
   for (std::size_t i = i0; i < n; ++i) {
-    if (i10 == n && p[i] >= 0.1) i10 = i;
-    if (p[i] >= 0.9) {
+    if (i10 == n && p(i) >= 0.1) i10 = i;
+    if (p(i) >= 0.9) {
       i90 = i;
       break;
     }
@@ -53,9 +57,9 @@ void transient(std::span<const double> t, const std::vector<double>& p, std::siz
   // Overshoot: the largest excursion beyond the target.
   std::size_t ipk = i0;
   for (std::size_t i = i0; i < n; ++i)
-    if (p[i] > p[ipk]) ipk = i;
-  if (p[ipk] > 1.0) {
-    m.overshoot = Metric::of((p[ipk] - 1.0) * scale);
+    if (p(i) > p(ipk)) ipk = i;
+  if (p(ipk) > 1.0) {
+    m.overshoot = Metric::of((p(ipk) - 1.0) * scale);
     m.peak_time = Metric::of(t[ipk] - tStart);
   } else {
     m.overshoot = Metric::none("no overshoot: the signal never passes the target");
@@ -64,16 +68,16 @@ void transient(std::span<const double> t, const std::vector<double>& p, std::siz
   // Undershoot: after first reaching the target, the largest swing back below it.
   std::size_t ifirst = n;
   for (std::size_t i = i0; i < n; ++i)
-    if (p[i] >= 1.0) {
+    if (p(i) >= 1.0) {
       ifirst = i;
       break;
     }
   if (ifirst < n) {
     std::size_t iu = ifirst;
     for (std::size_t i = ifirst; i < n; ++i)
-      if (p[i] < p[iu]) iu = i;
-    if (p[iu] < 1.0) {
-      m.undershoot = Metric::of((1.0 - p[iu]) * scale);
+      if (p(i) < p(iu)) iu = i;
+    if (p(iu) < 1.0) {
+      m.undershoot = Metric::of((1.0 - p(iu)) * scale);
       m.undershoot_time = Metric::of(t[iu] - tStart);
     } else {
       m.undershoot = Metric::none("no undershoot after the target is reached");
@@ -84,18 +88,18 @@ void transient(std::span<const double> t, const std::vector<double>& p, std::siz
     m.undershoot_time = Metric::none("the target is never reached");
   }
   // Settling: the last time the signal is outside the band around the target.
-  if (std::abs(p[n - 1] - 1.0) > band) {
+  if (std::abs(p(n - 1) - 1.0) > band) {
     m.settling_time = Metric::none("never settles inside the band");
   } else {
     std::size_t last = n;  // last index outside
     for (std::size_t i = n; i-- > i0;)
-      if (std::abs(p[i] - 1.0) > band) {
+      if (std::abs(p(i) - 1.0) > band) {
         last = i;
         break;
       }
     if (last == n) m.settling_time = Metric::of(0.0);
     else {
-      const double level = p[last] > 1.0 ? 1.0 + band : 1.0 - band;
+      const double level = p(last) > 1.0 ? 1.0 + band : 1.0 - band;
       m.settling_time = Metric::of(crossing(t, p, last + 1, level) - tStart);
     }
   }
@@ -108,7 +112,12 @@ std::vector<Metric*> errorMetrics(JointMetrics& m) {
           &m.e_ss,      &m.rmse,      &m.rmse_ss,   &m.masse,      &m.e_peak};
 }
 
-JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
+namespace {
+
+// The metrics on any columns with size() and operator[] (spans, or a recorder's
+// channels read in place).
+template <class In>
+JointMetrics computeMetricsOf(const In& in, const MetricsConfig& cfg) {
   JointMetrics m;
   const std::size_t n = in.t.size();
   if (n < 2 || in.y.size() != n || in.u.size() != n) {
@@ -120,8 +129,8 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
   }
   const double tEnd = in.t[n - 1];
   // Error signal: step task e = y − q_d(t); tracking task y is already e.
-  std::vector<double> e(n);
-  for (std::size_t i = 0; i < n; ++i) e[i] = cfg.task == TaskKind::step ? in.y[i] - in.ref[i] : in.y[i];
+  const bool step = cfg.task == TaskKind::step;
+  const auto e = [&](std::size_t i) { return step ? in.y[i] - in.ref[i] : in.y[i]; };
 
   if (cfg.task == TaskKind::step) {
     std::size_t i0 = 0;
@@ -131,20 +140,19 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
       for (auto* p : {&m.rise_time, &m.peak_time, &m.overshoot, &m.undershoot, &m.undershoot_time, &m.settling_time})
         *p = Metric::none("no step on this joint");
     } else {
-      std::vector<double> p(n);
-      for (std::size_t i = 0; i < n; ++i) p[i] = (in.y[i] - y0) / A;
+      const auto p = [&](std::size_t i) { return (in.y[i] - y0) / A; };
       const double band = cfg.bandAbsolute ? *cfg.bandAbsolute / std::abs(A) : cfg.bandFraction;
-      transient(in.t, p, i0, band, std::abs(A), in.t[i0], m);
+      transient(in.t, p, n, i0, band, std::abs(A), in.t[i0], m);
     }
   } else {
-    const double e0 = e[0];
+    const double e0 = e(0);
     if (std::abs(e0) < 1e-12) {
       for (auto* p : {&m.rise_time, &m.peak_time, &m.overshoot, &m.undershoot, &m.undershoot_time})
         *p = Metric::none("e(0) = 0: no transient");
       const double band = cfg.bandAbsolute ? *cfg.bandAbsolute : 0.0;
       std::size_t last = n;
       for (std::size_t i = n; i-- > 0;)
-        if (std::abs(e[i]) > band) {
+        if (std::abs(e(i)) > band) {
           last = i;
           break;
         }
@@ -153,10 +161,9 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
                                         : Metric::of(in.t[last + 1]);
     } else {
       // Normalise so that p goes from 0 (e = e0) to 1 (e = 0).
-      std::vector<double> p(n);
-      for (std::size_t i = 0; i < n; ++i) p[i] = 1.0 - e[i] / e0;
+      const auto p = [&](std::size_t i) { return 1.0 - e(i) / e0; };
       const double band = cfg.bandAbsolute ? *cfg.bandAbsolute / std::abs(e0) : cfg.bandFraction;
-      transient(in.t, p, 0, band, std::abs(e0), in.t[0], m);
+      transient(in.t, p, n, 0, band, std::abs(e0), in.t[0], m);
       // SPEC 5: tracking rise time is |e| falling from 90% to 10% of |e(0)|,
       // which is p rising from 10% to 90%: the same computation.
       if (!m.rise_time.value) m.rise_time = Metric::none("|e| never falls to 10% of |e(0)|");
@@ -170,23 +177,23 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
     std::size_t cnt = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (in.t[i] >= from - 1e-12) {
-        sum += e[i];
+        sum += e(i);
         ++cnt;
       }
-    m.e_ss = Metric::of(cnt ? sum / static_cast<double>(cnt) : e[n - 1]);
+    m.e_ss = Metric::of(cnt ? sum / static_cast<double>(cnt) : e(n - 1));
   }
   // RMSE over the run; RMSE_ss and MASSE over steady state.
   {
     double s2 = 0;
-    for (double x : e) s2 += x * x;
+    for (std::size_t i = 0; i < n; ++i) s2 += e(i) * e(i);
     m.rmse = Metric::of(std::sqrt(s2 / static_cast<double>(n)));
     const double from = cfg.steadyFrom ? *cfg.steadyFrom : in.t[0] + (1.0 - cfg.steadyFraction) * (tEnd - in.t[0]);
     double ss2 = 0, sabs = 0;
     std::size_t cnt = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (in.t[i] >= from - 1e-12) {
-        ss2 += e[i] * e[i];
-        sabs += std::abs(e[i]);
+        ss2 += e(i) * e(i);
+        sabs += std::abs(e(i));
         ++cnt;
       }
     if (cnt) {
@@ -199,7 +206,7 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
   // Peak |e| over the run.
   {
     double peak = 0;
-    for (double x : e) peak = std::max(peak, std::abs(x));
+    for (std::size_t i = 0; i < n; ++i) peak = std::max(peak, std::abs(e(i)));
     m.e_peak = Metric::of(peak);
   }
   // Control effort and total variation (2.32).
@@ -216,6 +223,14 @@ JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) {
     m.tv = Metric::of(tv);
   }
   return m;
+}
+
+}  // namespace
+
+JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& cfg) { return computeMetricsOf(in, cfg); }
+
+JointMetrics computeMetrics(const RecordedMetricInput& in, const MetricsConfig& cfg) {
+  return computeMetricsOf(in, cfg);
 }
 
 nlohmann::json toJson(const JointMetrics& m) {

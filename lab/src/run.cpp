@@ -250,9 +250,10 @@ const RunEnd& Run::runToEnd() noexcept {
 }
 
 namespace {
-std::vector<double> channel(const Recorder& rec, const std::string& name) {
+// A channel of the run read in place; no rows for a channel the run does not have.
+RecordedColumn channel(const Recorder& rec, const std::string& name, std::size_t rows) {
   const int c = rec.channelIndex(name);
-  return c < 0 ? std::vector<double>{} : rec.column(static_cast<std::size_t>(c));
+  return c < 0 ? RecordedColumn{&rec, 0, 0} : RecordedColumn{&rec, static_cast<std::size_t>(c), rows};
 }
 }  // namespace
 
@@ -260,16 +261,16 @@ std::vector<JointMetrics> runMetrics(const Run& run) {
   const auto& rec = run.recorder();
   const auto& e = run.experiment();
   std::vector<JointMetrics> out;
-  const auto t = rec.column(0);
+  const std::size_t rows = rec.published();
+  const RecordedColumn t{&rec, 0, rows};
   const MetricsConfig cfg = e.scenario ? e.scenario->metrics : MetricsConfig{};
   for (int i = 0; i < e.plant->dof(); ++i) {
-    const auto tau = channel(rec, sim::indexedName("tau", i + 1));
-    MetricInput in;
+    RecordedMetricInput in;
     in.t = t;
-    in.u = tau;
+    in.u = channel(rec, sim::indexedName("tau", i + 1), rows);
     if (!e.reference) {
       // Task-space run: the joints have no reference; only the effort metrics are defined.
-      const std::vector<double> zero(t.size(), 0.0);
+      const RecordedColumn zero{nullptr, 0, rows};
       MetricsConfig tracking = cfg;
       tracking.task = TaskKind::tracking;
       in.y = zero;
@@ -279,15 +280,13 @@ std::vector<JointMetrics> runMetrics(const Run& run) {
       out.push_back(m);
       continue;
     }
-    const auto q = channel(rec, sim::indexedName("q", i + 1)), qd = channel(rec, sim::indexedName("qd", i + 1)),
-               err = channel(rec, sim::indexedName("e", i + 1));
-    in.ref = qd;
+    in.ref = channel(rec, sim::indexedName("qd", i + 1), rows);
     if (cfg.task == TaskKind::step) {
-      in.y = q;
+      in.y = channel(rec, sim::indexedName("q", i + 1), rows);
       const auto steps = e.reference->joints()[static_cast<std::size_t>(i)].stepTimes();
       in.stepTime = steps.empty() ? 0.0 : *std::max_element(steps.begin(), steps.end());
     } else {
-      in.y = err;
+      in.y = channel(rec, sim::indexedName("e", i + 1), rows);
     }
     out.push_back(computeMetrics(in, cfg));
   }
@@ -299,17 +298,17 @@ std::vector<JointMetrics> taskMetrics(const Run& run) {
   const auto& e = run.experiment();
   std::vector<JointMetrics> out;
   if (!e.taskReference) return out;
-  const auto t = rec.column(0);
+  const std::size_t rows = rec.published();
   MetricsConfig cfg = e.scenario ? e.scenario->metrics : MetricsConfig{};
   // Step tasks are defined on joint outputs against a final value; per axis the error e_x is what is measured.
   cfg.task = TaskKind::tracking;
   for (int a = 0; a < e.taskReference->dof(); ++a) {
-    const auto ex = channel(rec, sim::indexedName("ex", a + 1)), f = channel(rec, sim::indexedName("f", a + 1));
-    MetricInput in;
-    in.t = t;
+    const auto ex = channel(rec, sim::indexedName("ex", a + 1), rows);
+    RecordedMetricInput in;
+    in.t = RecordedColumn{&rec, 0, rows};
     in.y = ex;
     in.ref = ex;  // unused by tracking tasks
-    in.u = f;     // the axis's "effort" is the contact force
+    in.u = channel(rec, sim::indexedName("f", a + 1), rows);  // the axis's "effort" is the contact force
     out.push_back(computeMetrics(in, cfg));
   }
   return out;

@@ -55,6 +55,21 @@ void twoLinkDerivatives(const TwoLinkCoefficients& k, CVecRef q, CVecRef qd, CVe
   twoLinkCoriolis(k, q, qd, d);
   twoLinkGravity(k, q, d);
 }
+// M, G, h and q̈ = M⁻¹ (τ − h) in one pass: sin q2 and cos q2 from one sincos
+// (the same values as std::sin and std::cos), the rest as the functions above.
+void twoLinkForward(const TwoLinkCoefficients& k, CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) {
+  double s2, c2;
+  ::sincos(q[1], &s2, &c2);
+  d.M(0, 0) = k.a + 2 * k.c * c2 + k.e1;
+  d.M(0, 1) = d.M(1, 0) = k.d + k.c * c2;
+  d.M(1, 1) = k.d + k.e2;
+  const double b = k.c * s2;
+  twoLinkGravity(k, q, d);
+  d.h[0] = -b * (2 * qd[0] * qd[1] + qd[1] * qd[1]) + d.G[0];
+  d.h[1] = b * qd[0] * qd[0] + d.G[1];
+  d.qdd = tau - d.h;
+  solveMassMatrix(d);
+}
 double twoLinkPotential(const TwoLinkCoefficients& k, CVecRef q) {
   return k.g1 * std::sin(q[0]) + k.g2 * std::sin(q[0] + q[1]);
 }
@@ -73,6 +88,9 @@ void TwoLinkPointMassArm::computeCoriolisMatrix(CVecRef q, CVecRef qd, ModelData
 void TwoLinkPointMassArm::computeGravity(CVecRef q, ModelData& d) const { twoLinkGravity(coefficients(p_), q, d); }
 void TwoLinkPointMassArm::computeBias(CVecRef q, CVecRef qd, ModelData& d) const {
   twoLinkBias(coefficients(p_), q, qd, d);
+}
+void TwoLinkPointMassArm::forwardDynamics(CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) const {
+  twoLinkForward(coefficients(p_), q, qd, tau, d);
 }
 void TwoLinkPointMassArm::computeTimeDerivatives(CVecRef q, CVecRef qd, CVecRef qdd, ModelData& d) const {
   twoLinkDerivatives(coefficients(p_), q, qd, qdd, d);
@@ -120,6 +138,9 @@ void YangTwoLinkArm::computeCoriolisMatrix(CVecRef q, CVecRef qd, ModelData& d) 
 void YangTwoLinkArm::computeGravity(CVecRef q, ModelData& d) const { twoLinkGravity(coefficients(*this, p_), q, d); }
 void YangTwoLinkArm::computeBias(CVecRef q, CVecRef qd, ModelData& d) const {
   twoLinkBias(coefficients(*this, p_), q, qd, d);
+}
+void YangTwoLinkArm::forwardDynamics(CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) const {
+  twoLinkForward(coefficients(*this, p_), q, qd, tau, d);
 }
 void YangTwoLinkArm::computeTimeDerivatives(CVecRef q, CVecRef qd, CVecRef qdd, ModelData& d) const {
   twoLinkDerivatives(coefficients(*this, p_), q, qd, qdd, d);

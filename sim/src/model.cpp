@@ -42,8 +42,25 @@ void RigidBodyModel::computeBias(CVecRef q, CVecRef qd, ModelData& d) const {
 void RigidBodyModel::forwardDynamics(CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) const {
   computeMassMatrix(q, d);
   computeBias(q, qd, d);
-  d.llt.compute(d.M);
   d.qdd = tau - d.h;
+  solveMassMatrix(d);
+}
+
+void solveMassMatrix(ModelData& d) noexcept {
+  if (d.M.rows() == 2) {
+    // The same operations as Eigen's LLT and its two triangular solves, in the
+    // same order (so the same result, bit for bit), without the dynamic-size
+    // machinery that took a fifth of a two-link step.
+    const double l11 = std::sqrt(d.M(0, 0));
+    const double l21 = d.M(1, 0) / l11;
+    const double l22 = std::sqrt(d.M(1, 1) - l21 * l21);
+    const double y1 = d.qdd[0] / l11;
+    const double y2 = (d.qdd[1] - l21 * y1) / l22;
+    d.qdd[1] = y2 / l22;
+    d.qdd[0] = (y1 - l21 * d.qdd[1]) / l11;
+    return;
+  }
+  d.llt.compute(d.M);
   d.llt.solveInPlace(d.qdd);
 }
 

@@ -1,6 +1,8 @@
 // Performance metrics of SPEC 5, per joint, on signals sampled at Ts.
 #pragma once
 
+#include "robustlab/lab/recorder.hpp"
+
 #include <nlohmann/json_fwd.hpp>
 
 #include <optional>
@@ -52,6 +54,22 @@ struct MetricInput {
 };
 
 JointMetrics computeMetrics(const MetricInput& in, const MetricsConfig& config);
+
+// The same on a run's recorded channels, read in place (no column is copied).
+// A column without a recorder reads 0 (a zero reference); `rows` is its length
+// (0 for a channel the run does not have).
+struct RecordedColumn {
+  const Recorder* rec = nullptr;
+  std::size_t channel = 0;
+  std::size_t rows = 0;
+  std::size_t size() const noexcept { return rows; }
+  double operator[](std::size_t i) const noexcept { return rec ? rec->at(i, channel) : 0.0; }
+};
+struct RecordedMetricInput {
+  RecordedColumn t, y, u, ref;
+  double stepTime = 0.0;
+};
+JointMetrics computeMetrics(const RecordedMetricInput& in, const MetricsConfig& config);
 
 nlohmann::json toJson(const JointMetrics& m);
 nlohmann::json reasonsJson(const JointMetrics& m);

@@ -64,6 +64,13 @@ class Recorder {
   std::vector<double> column(std::size_t channel) const;
 
   std::size_t chunkRows() const { return std::size_t{1} << shift_; }
+
+  // Chunks of ended runs are kept for the next runs of the process (a study's
+  // thousands, labd's next run) up to this many bytes in all, instead of being
+  // given back to the system and faulted in again page by page (a third of a
+  // short run's time went there). Default 32 MiB; 0 turns the reuse off.
+  static void setChunkPoolLimit(std::size_t bytes) noexcept;
+  static std::size_t chunkPoolBytes() noexcept;  // bytes kept for reuse now
   // Bytes of samples allocated so far, and for the whole capacity.
   std::size_t allocatedBytes() const noexcept { return allocated_.load(std::memory_order_relaxed); }
   std::size_t capacityBytes() const { return capacity_ * channels_.size() * sizeof(double); }
@@ -75,7 +82,12 @@ class Recorder {
   std::size_t capacity_;
   unsigned shift_;
   std::size_t mask_;
-  std::vector<std::unique_ptr<double[]>> chunks_;  // sized once; filled as the run advances
+  // Gives a chunk back to the pool (or to the system when the pool is full).
+  struct ChunkRelease {
+    std::size_t count = 0;  // doubles
+    void operator()(double* p) const noexcept;
+  };
+  std::vector<std::unique_ptr<double[], ChunkRelease>> chunks_;  // sized once; filled as the run advances
   std::atomic<std::size_t> allocated_{0};
   std::size_t writing_ = 0;
   std::atomic<std::size_t> published_{0};

@@ -25,6 +25,7 @@ class TwoLinkPointMassArm final : public RigidBodyModel {
   void computeCoriolisMatrix(CVecRef q, CVecRef qd, ModelData& d) const override;
   void computeGravity(CVecRef q, ModelData& d) const override;
   void computeBias(CVecRef q, CVecRef qd, ModelData& d) const override;
+  void forwardDynamics(CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) const override;
   void computeTimeDerivatives(CVecRef q, CVecRef qd, CVecRef qdd, ModelData& d) const override;
   double potentialEnergy(CVecRef q) const override;
   std::vector<ModelParameter> parameters() const override;
@@ -53,6 +54,7 @@ class YangTwoLinkArm final : public RigidBodyModel {
   void computeCoriolisMatrix(CVecRef q, CVecRef qd, ModelData& d) const override;
   void computeGravity(CVecRef q, ModelData& d) const override;
   void computeBias(CVecRef q, CVecRef qd, ModelData& d) const override;
+  void forwardDynamics(CVecRef q, CVecRef qd, CVecRef tau, ModelData& d) const override;
   void computeTimeDerivatives(CVecRef q, CVecRef qd, CVecRef qdd, ModelData& d) const override;
   double potentialEnergy(CVecRef q) const override;
   std::vector<ModelParameter> parameters() const override;

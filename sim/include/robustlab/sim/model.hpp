@@ -56,6 +56,10 @@ struct ModelData {
   Eigen::LLT<Mat> llt;
 };
 
+// d.qdd ← M⁻¹ d.qdd with the mass matrix in d.M (symmetric positive definite):
+// Cholesky, closed form for two joints.
+void solveMassMatrix(ModelData& d) noexcept;
+
 class RigidBodyModel {
  public:
   virtual ~RigidBodyModel() = default;
