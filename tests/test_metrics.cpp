@@ -136,6 +136,50 @@ TEST(Metrics, TrackingErrorFigures) {
   EXPECT_NEAR(*m.tv.value, 0.0, 1e-15);
 }
 
+// Runs' metrics read the recorder in place (runMetrics): the same figures, bit
+// for bit, as on copied columns, for a step and a tracking task, across
+// several recorder chunks.
+TEST(Metrics, ReadInPlaceFromARecorderEqualsCopiedColumns) {
+  const SecondOrder sys{0.5, 8.0};
+  std::vector<Channel> channels;
+  for (const char* name : {"t", "q1", "qd1", "e1", "tau1"}) {
+    Channel c;
+    c.name = name;
+    channels.push_back(c);
+  }
+  const std::size_t n = 20001;
+  Recorder rec(channels, n, 1024);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k % 512 == 0) {
+      ASSERT_TRUE(rec.reserveAhead());
+    }
+    auto row = rec.beginRow();
+    ASSERT_EQ(row.size(), channels.size());
+    const double t = static_cast<double>(k) * 1e-3;
+    row[0] = t;
+    row[1] = sys(t);
+    row[2] = 1.0;
+    row[3] = row[1] - row[2];
+    row[4] = std::sin(40 * t) + (k % 7 == 0 ? 0.5 : 0.0);
+    rec.commitRow();
+  }
+  for (TaskKind task : {TaskKind::step, TaskKind::tracking}) {
+    MetricsConfig cfg;
+    cfg.task = task;
+    const auto t = rec.column(0), y = rec.column(task == TaskKind::step ? 1 : 3), u = rec.column(4),
+               ref = rec.column(2);
+    const auto copied = toJson(computeMetrics(MetricInput{t, y, u, ref, 0.0}, cfg));
+    RecordedMetricInput in{{&rec, 0, n}, {&rec, task == TaskKind::step ? 1u : 3u, n}, {&rec, 4, n}, {&rec, 2, n}, 0.0};
+    const auto inPlace = toJson(computeMetrics(in, cfg));
+    EXPECT_EQ(inPlace.dump(), copied.dump());
+    EXPECT_FALSE(inPlace["rmse"].is_null());
+  }
+  // A channel the run does not have: no rows, every metric undefined, as before.
+  const auto none = computeMetrics(RecordedMetricInput{{&rec, 0, n}, {&rec, 1, n}, {&rec, 0, 0}, {&rec, 2, n}, 0.0}, {});
+  EXPECT_FALSE(none.rmse.value);
+  EXPECT_EQ(none.rmse.reason, "fewer than two samples");
+}
+
 TEST(Metrics, StepAtALaterTimeIsMeasuredFromItsStepTime) {
   const SecondOrder sys{0.5, 8.0};
   std::vector<double> t, y, u, ref;

@@ -88,6 +88,43 @@ TEST_P(ModelInvariants, ForwardDynamicsRoundTrip) {
   }
 }
 
+// The two-joint models solve M q̈ = τ − h in closed form and in one pass;
+// the general path (mass matrix, bias, Eigen's LLT) must give the same q̈ bit
+// for bit, so that runs are the same whatever the path.
+TEST_P(ModelInvariants, ForwardDynamicsEqualsTheGeneralPathBitForBit) {
+  auto general = model->makeData();
+  for (int k = 0; k < 500; ++k) {
+    const Vec q = randomVec(3.0), qd = randomVec(3.0), tau = randomVec(50.0);
+    model->forwardDynamics(q, qd, tau, *data);
+    model->computeMassMatrix(q, *general);
+    model->computeBias(q, qd, *general);
+    Eigen::LLT<Mat> llt(general->M);
+    Vec qdd = tau - general->h;
+    llt.solveInPlace(qdd);
+    for (int i = 0; i < qdd.size(); ++i) EXPECT_EQ(data->qdd[i], qdd[i]) << "q̈" << i + 1 << " at sample " << k;
+  }
+}
+
+TEST(MassMatrixSolve, TwoJointsEqualEigensLltBitForBit) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ModelData d(2);
+  for (int k = 0; k < 10000; ++k) {
+    // Symmetric positive definite, from well to badly conditioned.
+    Mat A(2, 2);
+    A << u(rng), u(rng), u(rng), u(rng);
+    const Mat M = A * A.transpose() + std::pow(10.0, -6 * std::abs(u(rng))) * Mat::Identity(2, 2);
+    const Vec b = Vec::Random(2) * 100;
+    d.M = M;
+    d.qdd = b;
+    solveMassMatrix(d);
+    Vec x = b;
+    Eigen::LLT<Mat>(M).solveInPlace(x);
+    ASSERT_EQ(d.qdd[0], x[0]) << k;
+    ASSERT_EQ(d.qdd[1], x[1]) << k;
+  }
+}
+
 TEST_P(ModelInvariants, GravityIsGradientOfPotential) {
   for (int k = 0; k < 50; ++k) {
     const Vec q = randomVec(3.0);

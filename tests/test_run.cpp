@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 #include <tuple>
 
@@ -62,6 +63,44 @@ TEST(RunLoop, SameSeedGivesByteIdenticalCsvAndAnotherSeedDoesNot) {
   EXPECT_NE(a, c);
   EXPECT_EQ(a.substr(0, a.find('\n')),
             "t,q1,qd1,e1,tau1,q2,qd2,e2,tau2,s1,s2,q_true1,dq1,dq_true1,dqd1,q_true2,dq2,dq_true2,dqd2");
+}
+
+// The chunks of an ended run are kept for the next one (up to the pool's
+// limit) and the next run's samples are its own: the same run twice records
+// the same series, and a run after a longer one reads nothing of it.
+TEST(RecorderPool, ChunksOfAnEndedRunServeTheNextWithinTheLimit) {
+  const rl::lab::ScenarioLibrary lib;
+  rl::lab::RunOptions opt;
+  opt.duration = 5;
+  auto runOnce = [&](double duration) {
+    rl::lab::RunOptions o = opt;
+    o.duration = duration;
+    rl::lab::Run run(rl::lab::buildExperiment(*lib.find("ch2-regulation"), o));
+    run.runToEnd();
+    EXPECT_EQ(run.end().status, rl::lab::RunStatus::completed);
+    std::ostringstream csv;
+    rl::lab::writeCsv(run.recorder(), csv);
+    return std::make_pair(csv.str(), run.recorder().allocatedBytes());
+  };
+  rl::lab::Recorder::setChunkPoolLimit(std::size_t{32} << 20);
+  const std::size_t before = rl::lab::Recorder::chunkPoolBytes();
+  const auto [first, bytes] = runOnce(5);
+  const std::size_t kept = rl::lab::Recorder::chunkPoolBytes();
+  EXPECT_EQ(kept, before + bytes) << "the ended run's chunks are kept";
+  const auto [second, bytes2] = runOnce(5);
+  EXPECT_EQ(second, first) << "a run on reused chunks records the same series";
+  EXPECT_EQ(rl::lab::Recorder::chunkPoolBytes(), kept) << "the second run took the chunks and gave them back";
+  const auto [shorter, bytes3] = runOnce(0.3);
+  EXPECT_LT(bytes3, bytes);
+  EXPECT_EQ(std::count(shorter.begin(), shorter.end(), '\n'), 1 + 601) << "header and 601 rows";
+  // A limit below what is kept gives the rest back; 0 keeps nothing.
+  rl::lab::Recorder::setChunkPoolLimit(bytes / 2);
+  EXPECT_LE(rl::lab::Recorder::chunkPoolBytes(), bytes / 2);
+  rl::lab::Recorder::setChunkPoolLimit(0);
+  EXPECT_EQ(rl::lab::Recorder::chunkPoolBytes(), 0u);
+  runOnce(5);
+  EXPECT_EQ(rl::lab::Recorder::chunkPoolBytes(), 0u);
+  rl::lab::Recorder::setChunkPoolLimit(std::size_t{32} << 20);
 }
 
 TEST(RunLoop, StopRequestEndsTheRunWithStatusStopped) {

@@ -6,6 +6,8 @@
 
 #include <sys/mman.h>
 #include <new>
+#include <stdexcept>
+#include <string>
 
 namespace rl::lab {
 
@@ -161,6 +163,9 @@ void Recorder::commitRow() noexcept {
 }
 
 std::vector<double> Recorder::column(std::size_t channel) const {
+  if (channel >= channels_.size())
+    throw std::out_of_range("recorder: channel " + std::to_string(channel) + " asked for; the run has " +
+                            std::to_string(channels_.size()));
   const std::size_t n = published();
   std::vector<double> out(n);
   for (std::size_t i = 0; i < n; ++i) out[i] = at(i, channel);

@@ -20,7 +20,12 @@ double peakFz(const rl::lab::Scenario& s, double variableC2) {
   EXPECT_EQ(run.end().status, rl::lab::RunStatus::completed) << run.end().cause;
   const auto& rec = run.recorder();
   double peak = 0;
-  for (double f : rec.column(static_cast<std::size_t>(rec.channelIndex("Fe_z")))) peak = std::max(peak, std::abs(f));
+  // The contact force along z (the channel was once called "Fe_z"; asking for a
+  // name the run does not have read a neighbouring channel instead).
+  const int fz = rec.channelIndex("f3");
+  EXPECT_GE(fz, 0) << "no channel f3";
+  if (fz < 0) return 0.0;
+  for (double f : rec.column(static_cast<std::size_t>(fz))) peak = std::max(peak, std::abs(f));
   return peak;
 }
 

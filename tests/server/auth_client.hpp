@@ -27,7 +27,7 @@ struct AuthReply {
 // Who is asking: a session cookie, a bearer token, or nobody.
 struct Creds {
   std::string cookie;  // "rl_session=..."
-  std::string bearer;
+  std::string bearer{};
 };
 
 inline AuthReply send(unsigned short port, const std::string& method, const std::string& target, const Creds& c = {},

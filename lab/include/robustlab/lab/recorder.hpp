@@ -60,7 +60,7 @@ class Recorder {
   double at(std::size_t rowIndex, std::size_t channel) const noexcept {
     return chunks_[rowIndex >> shift_][(rowIndex & mask_) * channels_.size() + channel];
   }
-  // Copies one channel over rows [0, published()).
+  // Copies one channel over rows [0, published()); std::out_of_range for a channel the run does not have.
   std::vector<double> column(std::size_t channel) const;
 
   std::size_t chunkRows() const { return std::size_t{1} << shift_; }
