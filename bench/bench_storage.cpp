@@ -38,32 +38,42 @@ int main(int argc, char** argv) {
     run.runToEnd();
     const auto& rec = run.recorder();
     const std::size_t rows = rec.published(), nc = rec.channelCount();
-    std::vector<double> col(rl::db::kSeriesChunkRows), back(rl::db::kSeriesChunkRows), copy(rl::db::kSeriesChunkRows);
+    const std::size_t R = rl::db::kSeriesChunkRows;
+    std::vector<double> cols(R * nc), back(R * nc), copy(R * nc);
     std::size_t bytes = 0;
     double encodeS = 0, decodeS = 0, copyS = 0;
     std::vector<std::size_t> channelBytes(nc, 0);
-    for (std::size_t c = 0; c < nc; ++c)
-      for (std::size_t a = 0; a < rows; a += rl::db::kSeriesChunkRows) {
-        const std::size_t n = std::min(rl::db::kSeriesChunkRows, rows - a);
-        for (std::size_t i = 0; i < n; ++i) col[i] = rec.at(a + i, c);
-        auto t0 = Clock::now();
-        const std::string blob = rl::db::encodeChunk(std::span<const double>(col.data(), n));
-        auto t1 = Clock::now();
-        rl::db::decodeChunk(blob.data(), blob.size(), std::span<double>(back.data(), n));
-        auto t2 = Clock::now();
-        std::memcpy(copy.data(), col.data(), n * 8);
-        auto t3 = Clock::now();
-        encodeS += std::chrono::duration<double>(t1 - t0).count();
-        decodeS += std::chrono::duration<double>(t2 - t1).count();
-        copyS += std::chrono::duration<double>(t3 - t2).count();
+    // As labd stores a run: per row range, every channel's chunk encoded together
+    // (channels that repeat others become relations).
+    for (std::size_t a = 0; a < rows; a += R) {
+      const std::size_t n = std::min(R, rows - a);
+      std::vector<std::span<const double>> in(nc);
+      std::vector<std::span<double>> out(nc);
+      for (std::size_t c = 0; c < nc; ++c) {
+        for (std::size_t i = 0; i < n; ++i) cols[c * R + i] = rec.at(a + i, c);
+        in[c] = std::span<const double>(cols.data() + c * R, n);
+        out[c] = std::span<double>(back.data() + c * R, n);
+      }
+      auto t0 = Clock::now();
+      const auto blobs = rl::db::encodeChunkGroup(in);
+      auto t1 = Clock::now();
+      rl::db::decodeChunkGroup(blobs, out);
+      auto t2 = Clock::now();
+      for (std::size_t c = 0; c < nc; ++c) std::memcpy(copy.data() + c * R, cols.data() + c * R, n * 8);
+      auto t3 = Clock::now();
+      encodeS += std::chrono::duration<double>(t1 - t0).count();
+      decodeS += std::chrono::duration<double>(t2 - t1).count();
+      copyS += std::chrono::duration<double>(t3 - t2).count();
+      for (std::size_t c = 0; c < nc; ++c) {
         for (std::size_t i = 0; i < n; ++i)
-          if (std::bit_cast<std::uint64_t>(back[i]) != std::bit_cast<std::uint64_t>(col[i])) {
+          if (std::bit_cast<std::uint64_t>(back[c * R + i]) != std::bit_cast<std::uint64_t>(cols[c * R + i])) {
             std::fprintf(stderr, "%s: round trip differs at row %zu channel %zu\n", s.id.c_str(), a + i, c);
             return 1;
           }
-        bytes += blob.size() + 40;  // + the row's other columns and SQLite's overhead, about
-        channelBytes[c] += blob.size() + 40;
+        bytes += blobs[c].size() + 40;  // + the row's other columns and SQLite's overhead, about
+        channelBytes[c] += blobs[c].size() + 40;
       }
+    }
     const double values = static_cast<double>(rows * nc), raw = values * 8;
     const double bpv = static_cast<double>(bytes) / values;
     std::printf("| %s | %s | %zu × %zu | %.1f | %.2f | %.2f | %.1f | %.0f | %.0f | %.0f |\n", s.id.c_str(),

@@ -22,7 +22,9 @@ constexpr int kLevel = 3;
 // Transforms 0–3 (format 1 as first written): none, delta, xor with the previous value, second-order
 // delta, the residuals kept in two's complement. 16 + p: the p-th order difference (p = 0…kMaxOrder)
 // with the residuals zigzag-coded (small negative ones have zero high bytes, like small positive ones).
-enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, zigzag0 = 16, stored = 255 };
+// 32: a relation to other channels of the same rows (encodeChunkGroup), 7 bytes in all.
+enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, zigzag0 = 16, relation = 32, stored = 255 };
+constexpr std::size_t kRelationBytes = 7;
 constexpr int kMaxOrder = 6;
 
 bool isZigzag(unsigned t) { return t >= zigzag0 && t <= zigzag0 + kMaxOrder; }
@@ -129,7 +131,96 @@ void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t
     for (std::size_t i = 0; i < n; ++i) w[i] |= static_cast<std::uint64_t>(in[b * n + i]) << (8 * b);
 }
 
+bool sameBits(double x, double y) { return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y); }
+
+// c[i] = f(i) for every i, bit for bit; a few rows first, as most candidates fail at once.
+template <class F>
+bool holds(std::span<const double> c, F f) {
+  const std::size_t n = c.size();
+  if (n == 0) return false;
+  for (std::size_t i : {std::size_t{0}, n / 2, n - 1})
+    if (!sameBits(c[i], f(i))) return false;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!sameBits(c[i], f(i))) return false;
+  return true;
+}
+
+std::string relationBlob(unsigned kind, std::size_t a, std::size_t b) {
+  std::string out(kRelationBytes, '\0');
+  out[0] = static_cast<char>(kFormat);
+  out[1] = static_cast<char>(relation);
+  out[2] = static_cast<char>(kind);
+  out[3] = static_cast<char>(a & 0xff);
+  out[4] = static_cast<char>((a >> 8) & 0xff);
+  out[5] = static_cast<char>(b & 0xff);
+  out[6] = static_cast<char>((b >> 8) & 0xff);
+  return out;
+}
+
+// The values of a relation from its referents' values.
+void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<const double> b, std::span<double> out) {
+  if (a.size() != out.size() || (r.kind == 1 && b.size() != out.size()))
+    throw DbError("series chunk: a relation to a channel of another length");
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = r.kind == 0 ? a[i] : a[i] - b[i];
+}
+
 }  // namespace
+
+std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best) {
+  const std::size_t nc = columns.size();
+  std::vector<std::string> out(nc);
+  std::vector<std::size_t> direct;  // channels stored as values: the only ones referred to
+  for (std::size_t c = 0; c < nc; ++c) {
+    const auto col = columns[c];
+    bool done = false;
+    if (nc <= 0xffff) {
+      for (std::size_t a : direct)
+        if (columns[a].size() == col.size() && holds(col, [&](std::size_t i) { return columns[a][i]; })) {
+          out[c] = relationBlob(0, a, 0);
+          done = true;
+          break;
+        }
+      for (std::size_t ia = 0; !done && ia < direct.size(); ++ia)
+        for (std::size_t ib = 0; !done && ib < direct.size(); ++ib) {
+          const std::size_t a = direct[ia], b = direct[ib];
+          if (a == b || columns[a].size() != col.size() || columns[b].size() != col.size()) continue;
+          if (holds(col, [&](std::size_t i) { return columns[a][i] - columns[b][i]; })) {
+            out[c] = relationBlob(1, a, b);
+            done = true;
+          }
+        }
+    }
+    if (!done) {
+      out[c] = encodeChunk(col, best);
+      direct.push_back(c);
+    }
+  }
+  return out;
+}
+
+std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(blob);
+  if (bytes != kRelationBytes || p[0] != kFormat || p[1] != relation) return std::nullopt;
+  if (p[2] > 1) throw DbError("series chunk: unknown relation");
+  return ChunkRelation{p[2], static_cast<std::size_t>(p[3] | (p[4] << 8)), static_cast<std::size_t>(p[5] | (p[6] << 8))};
+}
+
+void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::span<double>> out) {
+  if (out.size() != blobs.size()) throw DbError("series chunk group: " + std::to_string(blobs.size()) + " blobs for " +
+                                                std::to_string(out.size()) + " channels");
+  std::vector<std::optional<ChunkRelation>> rel(blobs.size());
+  for (std::size_t c = 0; c < blobs.size(); ++c) {
+    rel[c] = chunkRelation(blobs[c].data(), blobs[c].size());
+    if (!rel[c]) decodeChunk(blobs[c].data(), blobs[c].size(), out[c]);
+  }
+  for (std::size_t c = 0; c < blobs.size(); ++c) {
+    if (!rel[c]) continue;
+    const auto& r = *rel[c];
+    if (r.a >= blobs.size() || r.b >= blobs.size() || rel[r.a] || (r.kind == 1 && rel[r.b]))
+      throw DbError("series chunk: a relation to a channel not stored as values");
+    applyRelation(r, out[r.a], out[r.b], out[c]);
+  }
+}
 
 std::string encodeChunk(std::span<const double> values, bool bestOf) {
   const std::size_t n = values.size();
@@ -192,6 +283,7 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
   }
   if (bytes < 2 || p[0] != kFormat) throw DbError("series chunk: unknown format");
   const auto t = static_cast<Transform>(p[1]);
+  if (t == relation) throw DbError("series chunk: a relation to other channels, decoded with them (readSeries)");
   if (t == stored) {
     if (bytes != 2 + n * 8) throw DbError("series chunk: stored chunk of the wrong size");
     if (n) std::memcpy(out.data(), p + 2, n * 8);
@@ -212,15 +304,22 @@ void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_
   to = std::min(to, rec.published());
   if (to <= from) return;
   Stmt s(db, "INSERT OR REPLACE INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,?,?,?,?)");
-  std::vector<double> buf(kSeriesChunkRows);
+  const std::size_t nc = rec.channelCount();
+  std::vector<double> buf(kSeriesChunkRows * nc);
+  std::vector<std::span<const double>> columns(nc);
   for (std::size_t k = from / kSeriesChunkRows; k * kSeriesChunkRows < to; ++k) {
     const std::size_t a = k * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
-    for (std::size_t c = 0; c < rec.channelCount(); ++c) {
-      for (std::size_t r = a; r < b; ++r) buf[r - a] = rec.at(r, c);
-      // A chunk that is full, or the run's last, stays: the best encoding. A partial one
-      // is rewritten by the next flush: a quick one.
-      const bool stays = final || b - a == kSeriesChunkRows;
-      const std::string blob = encodeChunk(std::span<const double>(buf.data(), b - a), stays);
+    for (std::size_t c = 0; c < nc; ++c) {
+      double* col = buf.data() + c * kSeriesChunkRows;
+      for (std::size_t r = a; r < b; ++r) col[r - a] = rec.at(r, c);
+      columns[c] = std::span<const double>(col, b - a);
+    }
+    // A chunk that is full, or the run's last, stays: the best encoding. A partial one
+    // is rewritten by the next flush: a quick one.
+    const bool stays = final || b - a == kSeriesChunkRows;
+    const auto blobs = encodeChunkGroup(columns, stays);
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::string& blob = blobs[c];
       s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
       s.bind(4, static_cast<long long>(a)).bind(5, static_cast<long long>(b - a)).bindBlob(6, blob.data(), blob.size());
       s.run();
@@ -248,13 +347,49 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
   s.bind(1, id).bind(2, static_cast<long long>(first + count)).bind(3, static_cast<long long>(first));
   const std::size_t nc = channels.size();
   std::vector<std::vector<double>> cols(nc);
+  // Channels stored as a relation to others (encodeChunkGroup): resolved once the
+  // group's chunks are read, from the requested channels or, when a referent was
+  // not asked for, from its own chunk.
+  std::vector<std::optional<ChunkRelation>> rels(nc);
+  std::map<std::size_t, std::vector<double>> referents;  // stored channel → its values in this group
+  Stmt ref(db, "SELECT count, data FROM series WHERE run_id=?1 AND channel=?2 AND first_row=?3");
   std::size_t next = first;  // next row to fill
   long long groupFirst = -1;
   std::size_t groupCount = 0, groupSeen = 0;
+  auto referent = [&](std::size_t channel) -> std::span<const double> {
+    if (const auto it = column.find(channel); it != column.end()) {
+      if (rels[it->second]) throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a relation");
+      return cols[it->second];
+    }
+    auto& values = referents[channel];
+    if (values.empty()) {
+      ref.reset();
+      ref.bind(1, id).bind(2, static_cast<long long>(channel)).bind(3, groupFirst);
+      if (!ref.step())
+        throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) +
+                      " refers to channel " + std::to_string(channel) + ", which is missing");
+      if (static_cast<std::size_t>(ref.i64(0)) != groupCount)
+        throw DbError("run " + std::to_string(id) + ": series chunks of unequal length");
+      std::size_t bytes = 0;
+      const void* blob = ref.blob(1, &bytes);
+      if (chunkRelation(blob, bytes)) throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a relation");
+      values.resize(groupCount);
+      decodeChunk(blob, bytes, values);
+    }
+    return values;
+  };
   auto flush = [&] {
     if (groupFirst < 0) return;
     if (groupSeen != nc)
       throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) + " is missing a channel");
+    for (std::size_t c = 0; c < nc; ++c)
+      if (rels[c]) {
+        if (rels[c]->a >= layout.size() || rels[c]->b >= layout.size())
+          throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a channel the run does not have");
+        applyRelation(*rels[c], referent(rels[c]->a), rels[c]->kind == 1 ? referent(rels[c]->b) : std::span<const double>(),
+                      cols[c]);
+      }
+    referents.clear();
     const auto g = static_cast<std::size_t>(groupFirst);
     if (g > next) throw DbError("run " + std::to_string(id) + ": series rows " + std::to_string(next) + "… are missing");
     const std::size_t end = std::min(g + groupCount, first + count);
@@ -280,9 +415,11 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     if (n != groupCount) throw DbError("run " + std::to_string(id) + ": series chunks of unequal length");
     std::size_t bytes = 0;
     const void* blob = s.blob(3, &bytes);
-    auto& col = cols[column.at(c)];
+    const std::size_t k = column.at(c);
+    auto& col = cols[k];
     col.resize(n);
-    decodeChunk(blob, bytes, col);
+    rels[k] = chunkRelation(blob, bytes);
+    if (!rels[k]) decodeChunk(blob, bytes, col);
     ++groupSeen;
   }
   flush();

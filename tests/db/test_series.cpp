@@ -188,6 +188,112 @@ TEST(SeriesStore, IncrementalFlushesEndWithTheSameSamplesAsOneStore) {
   for (std::size_t i = 0; i < 500; ++i) ASSERT_TRUE(sameBits(page->at(i, 0), rec.at(8000 + i, 2)));
 }
 
+// Channels that repeat others exactly (q_true = q without noise, z1 = e,
+// e = q − q_d) are stored as a 7-byte relation; the values come back bit for
+// bit, alone or with their referents, from the group and from the database.
+std::vector<rl::lab::Channel> relatedChannels() {
+  return {{"t", "s", "time", -1, ""},         {"q1", "rad", "q", 0, ""},        {"qd1", "rad", "q_d", 0, ""},
+          {"e1", "rad", "e", 0, ""},          {"z1", "rad", "signal", -1, ""}, {"q_true1", "rad", "q_true", 0, ""},
+          {"tau1", "N·m", "tau", 0, ""},      {"near", "rad", "signal", -1, ""}};
+}
+
+void fillRelated(rl::lab::Recorder& rec, std::size_t rows) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<> noise(-1e-4, 1e-4);
+  rec.reserveAhead(rows - rec.published());
+  for (std::size_t r = rec.published(); r < rows; ++r) {
+    auto row = rec.beginRow();
+    const double t = static_cast<double>(r) * 0.0005;
+    row[0] = t;
+    row[1] = std::sin(t) + noise(rng);
+    row[2] = std::sin(t + 0.1);
+    row[3] = row[1] - row[2];                            // e = q − q_d, as the recorder computes it
+    row[4] = row[3];                                     // z1 = e
+    row[5] = row[1];                                     // q_true = q (no noise)
+    row[6] = 40 * row[3] + noise(rng);
+    row[7] = r == rows - 1 ? row[1] + 1e-12 : row[1];  // equal but for the last row: values
+    rec.commitRow();
+  }
+}
+
+TEST(SeriesCodec, ChannelsRepeatingOthersAreStoredAsRelations) {
+  const std::size_t rows = 5000;
+  rl::lab::Recorder rec(relatedChannels(), rows);
+  fillRelated(rec, rows);
+  std::vector<std::vector<double>> cols;
+  for (std::size_t c = 0; c < rec.channelCount(); ++c) cols.push_back(rec.column(c));
+  std::vector<std::span<const double>> in(cols.begin(), cols.end());
+  const auto blobs = rl::db::encodeChunkGroup(in);
+  ASSERT_EQ(blobs.size(), cols.size());
+  for (std::size_t c : {3u, 4u, 5u}) EXPECT_EQ(blobs[c].size(), 7u) << rec.channels()[c].name;
+  for (std::size_t c : {0u, 1u, 2u, 6u, 7u}) EXPECT_GT(blobs[c].size(), 100u) << rec.channels()[c].name;
+  const auto e = rl::db::chunkRelation(blobs[3].data(), blobs[3].size());
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->kind, 1u);
+  EXPECT_EQ(e->a, 1u);
+  EXPECT_EQ(e->b, 2u);
+  // z1 repeats e, itself a relation: it refers to the stored values instead (q1 − qd1).
+  const auto z = rl::db::chunkRelation(blobs[4].data(), blobs[4].size());
+  ASSERT_TRUE(z);
+  EXPECT_EQ(z->kind, 1u);
+  EXPECT_EQ(z->a, 1u);
+  const auto qt = rl::db::chunkRelation(blobs[5].data(), blobs[5].size());
+  ASSERT_TRUE(qt);
+  EXPECT_EQ(qt->kind, 0u);
+  EXPECT_EQ(qt->a, 1u);
+  std::vector<std::vector<double>> back(cols.size(), std::vector<double>(rows));
+  std::vector<std::span<double>> out(back.begin(), back.end());
+  rl::db::decodeChunkGroup(blobs, out);
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    for (std::size_t r = 0; r < rows; ++r) ASSERT_TRUE(sameBits(back[c][r], cols[c][r])) << c << "," << r;
+  // A relation alone cannot be decoded as values: it says so.
+  std::vector<double> alone(rows);
+  EXPECT_THROW(rl::db::decodeChunk(blobs[3].data(), blobs[3].size(), alone), rl::db::DbError);
+}
+
+TEST(SeriesStore, RelationsReadBackAloneAndWithTheirReferents) {
+  TempDir dir;
+  Database db(dir.path / "rel.db");
+  const std::size_t rows = 20001;  // three chunks, the last partial
+  rl::lab::Recorder rec(relatedChannels(), rows);
+  auto m = meta();
+  nlohmann::json ch = nlohmann::json::array();
+  for (const auto& c : relatedChannels()) ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
+  m.channels = ch;
+  m.id = db.createRun(m);
+  std::size_t flushed = 0;
+  for (std::size_t upTo : {3000u, 9000u}) {  // incremental flushes: partial chunks with relations, rewritten
+    fillRelated(rec, upTo);
+    db.flushRun(m, rec, flushed, upTo);
+    flushed = upTo;
+  }
+  fillRelated(rec, rows);
+  auto fin = m;
+  fin.status = "completed";
+  fin.rows = static_cast<long long>(rows);
+  db.storeRun(fin, rec, rows, flushed);
+  const long long relations = db.read([&](sqlite3* h) {
+    rl::db::Stmt s(h, "SELECT count(*) FROM series WHERE run_id=? AND length(data) = 7");
+    s.bind(1, m.id);
+    s.step();
+    return s.i64(0);
+  });
+  EXPECT_GE(relations, 3 * 3) << "e, z1 and q_true in each of the three chunks";
+  const auto all = db.loadSeries(m.id);
+  ASSERT_EQ(all->published(), rows);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
+  // Alone (referents not asked for), across a chunk boundary; and with one referent of two.
+  for (const std::vector<std::size_t>& pick : {std::vector<std::size_t>{3}, std::vector<std::size_t>{4},
+                                               std::vector<std::size_t>{5, 0}, std::vector<std::size_t>{2, 3}}) {
+    const auto page = db.loadRows(m.id, 8000, 500, pick);
+    ASSERT_EQ(page->published(), 500u);
+    for (std::size_t i = 0; i < 500; ++i)
+      for (std::size_t k = 0; k < pick.size(); ++k)
+        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(8000 + i, pick[k]))) << pick[k] << " row " << 8000 + i;
+  }
+}
+
 // Databases from before compression hold raw float64 chunks: the named
 // migration converts them, bit-exactly.
 TEST(SeriesStore, MigrationConvertsRawChunks) {

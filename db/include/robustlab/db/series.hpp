@@ -9,7 +9,8 @@
 // shuffle (all first bytes, then all second bytes, …), then zstd. Blob = [1:
 // format 1][1: transform][zstd frame of n·8 bytes]. Only integer arithmetic,
 // so the round trip is exact on any build. Chunks written before the zigzag
-// transforms (none, delta, xor, second-order delta) still decode.
+// transforms (none, delta, xor, second-order delta) still decode. Transform 32:
+// a relation to other channels of the same rows (encodeChunkGroup).
 //
 // A running run is flushed incrementally: writeSeries(from, to) writes the
 // chunks rows [from, to) touch, the last one possibly partial; the next flush
@@ -23,6 +24,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,6 +40,22 @@ std::string encodeChunk(std::span<const double> values, bool best = true);
 // Decodes into `out` (its size is the value count); DbError when the blob is
 // damaged or does not hold out.size() values. Also reads format 0 (raw float64).
 void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
+
+// The chunks of one row range, one per channel, encoded together: a channel
+// that repeats earlier ones of the same range exactly — a copy of channel a
+// (q_true = q without noise, z1 = e) or the difference a − b as the recorder
+// computed it (e = q − q_d) — is stored as that relation (7 bytes) instead of
+// its values; the others as encodeChunk. Only channels stored as values are
+// referred to, so one level of decoding resolves every relation.
+std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best = true);
+// The relation a blob holds, if it is one: kind 0 copy of `a`, 1 the difference a − b.
+struct ChunkRelation {
+  unsigned kind = 0;
+  std::size_t a = 0, b = 0;
+};
+std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes);
+// Decodes a group written by encodeChunkGroup (all channels of one row range).
+void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::span<double>> out);
 
 // Writes rows [from, to) of `rec` for run `id` (inside the caller's
 // transaction): every chunk those rows touch, whole from its first row.
