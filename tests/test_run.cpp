@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include <stdexcept>
 #include <tuple>
 
 using namespace rl;
@@ -101,6 +102,26 @@ TEST(RecorderPool, ChunksOfAnEndedRunServeTheNextWithinTheLimit) {
   runOnce(5);
   EXPECT_EQ(rl::lab::Recorder::chunkPoolBytes(), 0u);
   rl::lab::Recorder::setChunkPoolLimit(std::size_t{32} << 20);
+}
+
+// A channel the run does not have (channelIndex −1 cast to an index) read a
+// neighbouring channel's values, or past the chunk; now it is refused by name.
+TEST(RecorderPool, ColumnOfAChannelTheRunDoesNotHaveIsRefused) {
+  const rl::lab::ScenarioLibrary lib;
+  rl::lab::RunOptions opt;
+  opt.duration = 0.01;
+  rl::lab::Run run(rl::lab::buildExperiment(*lib.find("ch2-regulation"), opt));
+  run.runToEnd();
+  const auto& rec = run.recorder();
+  ASSERT_EQ(rec.channelIndex("Fe_z"), -1);
+  try {
+    (void)rec.column(static_cast<std::size_t>(rec.channelIndex("Fe_z")));
+    ADD_FAILURE() << "no error";
+  } catch (const std::out_of_range& e) {
+    EXPECT_NE(std::string(e.what()).find("the run has " + std::to_string(rec.channelCount())), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(rec.column(0).size(), rec.published());
 }
 
 TEST(RunLoop, StopRequestEndsTheRunWithStatusStopped) {
