@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
     std::size_t bytes = 0;
     double encodeS = 0, decodeS = 0, copyS = 0;
     std::vector<std::size_t> channelBytes(nc, 0);
+    std::vector<rl::lab::Derivation> rules;
+    for (const auto& ch : rec.channels()) rules.push_back(ch.derivation);
     // As labd stores a run: per row range, every channel's chunk encoded together
     // (channels that repeat others become relations).
     for (std::size_t a = 0; a < rows; a += R) {
@@ -55,7 +57,7 @@ int main(int argc, char** argv) {
         out[c] = std::span<double>(back.data() + c * R, n);
       }
       auto t0 = Clock::now();
-      const auto blobs = rl::db::encodeChunkGroup(in);
+      const auto blobs = rl::db::encodeChunkGroup(in, true, rules, a);
       auto t1 = Clock::now();
       rl::db::decodeChunkGroup(blobs, out);
       auto t2 = Clock::now();

@@ -23,3 +23,6 @@ add_library(robustlab_db
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PkgConfig::SQLITE3 PRIVATE PkgConfig::ZSTD PkgConfig::SODIUM robustlab_warnings)
+# The series rules (a filtered difference, row times) are recomputed on read:
+# plain IEEE multiplies and adds, never fused, so every build reads them alike.
+set_source_files_properties(src/series.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -145,38 +145,93 @@ bool holds(std::span<const double> c, F f) {
   return true;
 }
 
-std::string relationBlob(unsigned kind, std::size_t a, std::size_t b) {
-  std::string out(kRelationBytes, '\0');
+// Relations: [format][32][kind][a: u16][b: u16], then for kind 2 α, β and the
+// chunk's first value (float64), for kind 3 the chunk's first row (u64) and the step (float64).
+constexpr std::size_t kFilteredBytes = kRelationBytes + 24, kRowTimesBytes = kRelationBytes + 16;
+
+std::string relationBlob(const ChunkRelation& r) {
+  std::string out(r.kind == 2 ? kFilteredBytes : r.kind == 3 ? kRowTimesBytes : kRelationBytes, '\0');
   out[0] = static_cast<char>(kFormat);
   out[1] = static_cast<char>(relation);
-  out[2] = static_cast<char>(kind);
-  out[3] = static_cast<char>(a & 0xff);
-  out[4] = static_cast<char>((a >> 8) & 0xff);
-  out[5] = static_cast<char>(b & 0xff);
-  out[6] = static_cast<char>((b >> 8) & 0xff);
+  out[2] = static_cast<char>(r.kind);
+  out[3] = static_cast<char>(r.a & 0xff);
+  out[4] = static_cast<char>((r.a >> 8) & 0xff);
+  out[5] = static_cast<char>(r.b & 0xff);
+  out[6] = static_cast<char>((r.b >> 8) & 0xff);
+  if (r.kind == 2) {
+    std::memcpy(out.data() + 7, &r.alpha, 8);
+    std::memcpy(out.data() + 15, &r.beta, 8);
+    std::memcpy(out.data() + 23, &r.first, 8);
+  } else if (r.kind == 3) {
+    const std::uint64_t row0 = r.row0;
+    std::memcpy(out.data() + 7, &row0, 8);
+    std::memcpy(out.data() + 15, &r.alpha, 8);
+  }
   return out;
 }
 
-// The values of a relation from its referents' values.
+// The rule of a filtered difference and of row times, as the run computes them
+// (lab::Derivation); the encoder checks them on the values, the decoder applies them.
+double filtered(double alpha, double beta, double prev, double x, double xPrev) { return alpha * prev + beta * (x - xPrev); }
+double rowTime(std::uint64_t row, double step) { return static_cast<double>(row) * step; }
+
+// The values of a relation from its referents' values (b unused but for kind 1, a for kind 3).
 void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<const double> b, std::span<double> out) {
-  if (a.size() != out.size() || (r.kind == 1 && b.size() != out.size()))
+  if ((r.kind != 3 && a.size() != out.size()) || (r.kind == 1 && b.size() != out.size()))
     throw DbError("series chunk: a relation to a channel of another length");
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = r.kind == 0 ? a[i] : a[i] - b[i];
+  const std::size_t n = out.size();
+  switch (r.kind) {
+    case 0: std::copy(a.begin(), a.end(), out.begin()); break;
+    case 1:
+      for (std::size_t i = 0; i < n; ++i) out[i] = a[i] - b[i];
+      break;
+    case 2:
+      if (n) out[0] = r.first;
+      for (std::size_t i = 1; i < n; ++i) out[i] = filtered(r.alpha, r.beta, out[i - 1], a[i], a[i - 1]);
+      break;
+    default:
+      for (std::size_t i = 0; i < n; ++i) out[i] = rowTime(r.row0 + i, r.alpha);
+      break;
+  }
 }
 
 }  // namespace
 
-std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best) {
+std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best,
+                                          std::span<const lab::Derivation> rules, std::size_t firstRow) {
   const std::size_t nc = columns.size();
   std::vector<std::string> out(nc);
   std::vector<std::size_t> direct;  // channels stored as values: the only ones referred to
+  std::vector<char> isDirect(nc, 0);
   for (std::size_t c = 0; c < nc; ++c) {
     const auto col = columns[c];
     bool done = false;
-    if (nc <= 0xffff) {
+    // A rule the run declared for the channel, where it holds on every row.
+    if (c < rules.size() && nc <= 0xffff && !col.empty()) {
+      const auto& d = rules[c];
+      if (d.kind == lab::Derivation::Kind::row_times) {
+        if (holds(col, [&](std::size_t i) { return rowTime(firstRow + i, d.a); })) {
+          ChunkRelation r;
+          r.kind = 3, r.row0 = firstRow, r.alpha = d.a;
+          out[c] = relationBlob(r);
+          done = true;
+        }
+      } else if (d.kind == lab::Derivation::Kind::filtered_difference && d.of >= 0 &&
+                 static_cast<std::size_t>(d.of) < c && isDirect[static_cast<std::size_t>(d.of)] &&
+                 columns[static_cast<std::size_t>(d.of)].size() == col.size()) {
+        const auto x = columns[static_cast<std::size_t>(d.of)];
+        if (holds(col, [&](std::size_t i) { return i == 0 ? col[0] : filtered(d.a, d.b, col[i - 1], x[i], x[i - 1]); })) {
+          ChunkRelation r;
+          r.kind = 2, r.a = static_cast<std::size_t>(d.of), r.alpha = d.a, r.beta = d.b, r.first = col[0];
+          out[c] = relationBlob(r);
+          done = true;
+        }
+      }
+    }
+    if (!done && nc <= 0xffff) {
       for (std::size_t a : direct)
         if (columns[a].size() == col.size() && holds(col, [&](std::size_t i) { return columns[a][i]; })) {
-          out[c] = relationBlob(0, a, 0);
+          out[c] = relationBlob({0, a, 0});
           done = true;
           break;
         }
@@ -185,7 +240,7 @@ std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const doub
           const std::size_t a = direct[ia], b = direct[ib];
           if (a == b || columns[a].size() != col.size() || columns[b].size() != col.size()) continue;
           if (holds(col, [&](std::size_t i) { return columns[a][i] - columns[b][i]; })) {
-            out[c] = relationBlob(1, a, b);
+            out[c] = relationBlob({1, a, b});
             done = true;
           }
         }
@@ -193,6 +248,7 @@ std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const doub
     if (!done) {
       out[c] = encodeChunk(col, best);
       direct.push_back(c);
+      isDirect[c] = 1;
     }
   }
   return out;
@@ -200,9 +256,23 @@ std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const doub
 
 std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(blob);
-  if (bytes != kRelationBytes || p[0] != kFormat || p[1] != relation) return std::nullopt;
-  if (p[2] > 1) throw DbError("series chunk: unknown relation");
-  return ChunkRelation{p[2], static_cast<std::size_t>(p[3] | (p[4] << 8)), static_cast<std::size_t>(p[5] | (p[6] << 8))};
+  if (bytes < kRelationBytes || p[0] != kFormat || p[1] != relation) return std::nullopt;
+  const unsigned kind = p[2];
+  if (kind > 3) throw DbError("series chunk: unknown relation");
+  if (bytes != (kind == 2 ? kFilteredBytes : kind == 3 ? kRowTimesBytes : kRelationBytes))
+    throw DbError("series chunk: a relation of the wrong size");
+  ChunkRelation r{kind, static_cast<std::size_t>(p[3] | (p[4] << 8)), static_cast<std::size_t>(p[5] | (p[6] << 8))};
+  if (kind == 2) {
+    std::memcpy(&r.alpha, p + 7, 8);
+    std::memcpy(&r.beta, p + 15, 8);
+    std::memcpy(&r.first, p + 23, 8);
+  } else if (kind == 3) {
+    std::uint64_t row0 = 0;
+    std::memcpy(&row0, p + 7, 8);
+    r.row0 = static_cast<std::size_t>(row0);
+    std::memcpy(&r.alpha, p + 15, 8);
+  }
+  return r;
 }
 
 void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::span<double>> out) {
@@ -216,6 +286,10 @@ void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::sp
   for (std::size_t c = 0; c < blobs.size(); ++c) {
     if (!rel[c]) continue;
     const auto& r = *rel[c];
+    if (r.kind == 3) {
+      applyRelation(r, {}, {}, out[c]);
+      continue;
+    }
     if (r.a >= blobs.size() || r.b >= blobs.size() || rel[r.a] || (r.kind == 1 && rel[r.b]))
       throw DbError("series chunk: a relation to a channel not stored as values");
     applyRelation(r, out[r.a], out[r.b], out[c]);
@@ -305,6 +379,8 @@ void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_
   if (to <= from) return;
   Stmt s(db, "INSERT OR REPLACE INTO series (run_id, channel, chunk, first_row, count, data) VALUES (?,?,?,?,?,?)");
   const std::size_t nc = rec.channelCount();
+  std::vector<lab::Derivation> rules;
+  for (const auto& ch : rec.channels()) rules.push_back(ch.derivation);
   std::vector<double> buf(kSeriesChunkRows * nc);
   std::vector<std::span<const double>> columns(nc);
   for (std::size_t k = from / kSeriesChunkRows; k * kSeriesChunkRows < to; ++k) {
@@ -317,7 +393,7 @@ void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_
     // A chunk that is full, or the run's last, stays: the best encoding. A partial one
     // is rewritten by the next flush: a quick one.
     const bool stays = final || b - a == kSeriesChunkRows;
-    const auto blobs = encodeChunkGroup(columns, stays);
+    const auto blobs = encodeChunkGroup(columns, stays, rules, a);
     for (std::size_t c = 0; c < nc; ++c) {
       const std::string& blob = blobs[c];
       s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
@@ -386,8 +462,11 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
       if (rels[c]) {
         if (rels[c]->a >= layout.size() || rels[c]->b >= layout.size())
           throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a channel the run does not have");
-        applyRelation(*rels[c], referent(rels[c]->a), rels[c]->kind == 1 ? referent(rels[c]->b) : std::span<const double>(),
-                      cols[c]);
+        if (rels[c]->row0 != static_cast<std::size_t>(groupFirst) && rels[c]->kind == 3)
+          throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) +
+                        " says it starts at row " + std::to_string(rels[c]->row0));
+        applyRelation(*rels[c], rels[c]->kind == 3 ? std::span<const double>() : referent(rels[c]->a),
+                      rels[c]->kind == 1 ? referent(rels[c]->b) : std::span<const double>(), cols[c]);
       }
     referents.clear();
     const auto g = static_cast<std::size_t>(groupFirst);

@@ -170,12 +170,16 @@ std::vector<Channel> channelLayout(const Experiment& e) {
   const auto names = e.scenario ? e.scenario->jointNames : e.plant->jointNames();
   const bool task = e.taskReference != nullptr;
   std::vector<Channel> ch;
-  ch.push_back({"t", "s", "time", -1, "time"});
+  // Channels the run computes from others are declared so (Derivation): t = k·Ts, and the
+  // velocity estimate from the measured position when the pseudo-differentiator makes it.
+  ch.push_back({"t", "s", "time", -1, "time", {Derivation::Kind::row_times, -1, e.plant->controlPeriod(), 0}});
+  std::vector<int> qColumn;
   // Units: prismatic joints (the cart) in m and N, revolute in rad and N·m.
   auto posUnit = [&](int i) { return names[static_cast<std::size_t>(i)] == "y" ? std::string("m") : std::string("rad"); };
   auto forceUnit = [&](int i) { return names[static_cast<std::size_t>(i)] == "y" ? std::string("N") : std::string("N·m"); };
   for (int i = 0; i < n; ++i) {
     const auto& jn = names[static_cast<std::size_t>(i)];
+    qColumn.push_back(static_cast<int>(ch.size()));
     ch.push_back({sim::indexedName("q", i + 1), posUnit(i), "q", i, "measured position " + jn});
     if (!task) {
       ch.push_back({sim::indexedName("qd", i + 1), posUnit(i), "q_d", i, "reference q_d " + jn});
@@ -197,7 +201,12 @@ std::vector<Channel> channelLayout(const Experiment& e) {
   for (int i = 0; i < n; ++i) {
     const auto& jn = names[static_cast<std::size_t>(i)];
     ch.push_back({sim::indexedName("q_true", i + 1), posUnit(i), "q_true", i, "true position " + jn});
-    ch.push_back({sim::indexedName("dq", i + 1), posUnit(i) + "/s", "dq", i, "velocity estimate " + jn});
+    Channel dq{sim::indexedName("dq", i + 1), posUnit(i) + "/s", "dq", i, "velocity estimate " + jn};
+    if (e.sensor && e.sensor->config().velocity == sim::VelocitySource::pseudo_differentiator) {
+      const auto f = e.sensor->velocityFilter();
+      dq.derivation = {Derivation::Kind::filtered_difference, qColumn[static_cast<std::size_t>(i)], f.a, f.b};
+    }
+    ch.push_back(std::move(dq));
     ch.push_back({sim::indexedName("dq_true", i + 1), posUnit(i) + "/s", "dq_true", i, "true velocity " + jn});
     if (!task) ch.push_back({sim::indexedName("dqd", i + 1), posUnit(i) + "/s", "dq_d", i, "reference velocity " + jn});
   }

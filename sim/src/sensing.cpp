@@ -47,7 +47,7 @@ void Sensor::estimate(const Vec& qm, CVecRef qdTrue, Measurement& out) noexcept 
     vTruePrev_ = qdTrue;
     return;
   }
-  const double T = config_.filterT, a = (2 * T - Ts_) / (2 * T + Ts_), b = 2.0 / (2 * T + Ts_);
+  const auto [a, b] = velocityFilter();
   for (int i = 0; i < n_; ++i) {
     const double v = a * vPrev_[i] + b * (qm[i] - qPrev_[i]);
     out.qdd[i] = a * aPrev_[i] + b * (v - vPrev_[i]);

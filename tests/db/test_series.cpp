@@ -4,6 +4,8 @@
 #include "robustlab/db/database.hpp"
 #include "robustlab/db/series.hpp"
 #include "robustlab/db/sqlite.hpp"
+#include "robustlab/lab/run.hpp"
+#include "robustlab/lab/scenario.hpp"
 
 #include <gtest/gtest.h>
 #include <zstd.h>
@@ -289,6 +291,120 @@ TEST(SeriesStore, RelationsReadBackAloneAndWithTheirReferents) {
     const auto page = db.loadRows(m.id, 8000, 500, pick);
     ASSERT_EQ(page->published(), 500u);
     for (std::size_t i = 0; i < 500; ++i)
+      for (std::size_t k = 0; k < pick.size(); ++k)
+        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(8000 + i, pick[k]))) << pick[k] << " row " << 8000 + i;
+  }
+}
+
+// Rules the run declares for a channel (lab::Derivation): t = k·Ts and the
+// velocity estimate filtered from q are stored as the rule (23 and 31 bytes)
+// where it holds on every row, as values where it does not; bit for bit back.
+TEST(SeriesCodec, DeclaredRulesAreStoredAsRulesWhereTheyHold) {
+  using K = rl::lab::Derivation::Kind;
+  const std::size_t rows = 6000, first = 16384;
+  const double Ts = 0.0005, T = 0.001, a = (2 * T - Ts) / (2 * T + Ts), b = 2.0 / (2 * T + Ts);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<> noise(-1e-4, 1e-4);
+  // 0 t, 1 q, 2 dq (filtered from q), 3 dq but one row off, 4 filtered from a later channel,
+  // 5 t declared from another first row, 6 q again (values).
+  std::vector<std::vector<double>> cols(7, std::vector<double>(rows));
+  for (std::size_t i = 0; i < rows; ++i) {
+    cols[0][i] = static_cast<double>(first + i) * Ts;
+    cols[1][i] = std::sin(cols[0][i]) + noise(rng);
+    cols[2][i] = i == 0 ? 0.25 : a * cols[2][i - 1] + b * (cols[1][i] - cols[1][i - 1]);
+    cols[3][i] = cols[2][i] + (i == rows / 2 ? 1e-15 : 0.0);
+    cols[5][i] = static_cast<double>(first + 1 + i) * Ts;
+    cols[6][i] = std::cos(cols[0][i]) + noise(rng);
+  }
+  for (std::size_t i = 0; i < rows; ++i) cols[4][i] = i == 0 ? 0.0 : a * cols[4][i - 1] + b * (cols[6][i] - cols[6][i - 1]);
+  std::vector<rl::lab::Derivation> rules(7);
+  rules[0] = {K::row_times, -1, Ts, 0};
+  rules[2] = rules[3] = {K::filtered_difference, 1, a, b};
+  rules[4] = {K::filtered_difference, 6, a, b};
+  rules[5] = {K::row_times, -1, Ts, 0};
+  std::vector<std::span<const double>> in(cols.begin(), cols.end());
+  const auto blobs = rl::db::encodeChunkGroup(in, true, rules, first);
+  EXPECT_EQ(blobs[0].size(), 23u);
+  EXPECT_EQ(blobs[2].size(), 31u);
+  for (std::size_t c : {1u, 3u, 4u, 5u, 6u}) EXPECT_GT(blobs[c].size(), 100u) << "channel " << c << ": its values";
+  const auto t = rl::db::chunkRelation(blobs[0].data(), blobs[0].size());
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->kind, 3u);
+  EXPECT_EQ(t->row0, first);
+  EXPECT_EQ(t->alpha, Ts);
+  const auto dq = rl::db::chunkRelation(blobs[2].data(), blobs[2].size());
+  ASSERT_TRUE(dq);
+  EXPECT_EQ(dq->kind, 2u);
+  EXPECT_EQ(dq->a, 1u);
+  EXPECT_EQ(dq->first, 0.25);
+  std::vector<std::vector<double>> back(cols.size(), std::vector<double>(rows));
+  std::vector<std::span<double>> out(back.begin(), back.end());
+  rl::db::decodeChunkGroup(blobs, out);
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    for (std::size_t r = 0; r < rows; ++r) ASSERT_TRUE(sameBits(back[c][r], cols[c][r])) << c << "," << r;
+  // Without the rules (an older writer) the same group is values and copies only.
+  const auto plain = rl::db::encodeChunkGroup(in);
+  EXPECT_GT(plain[0].size(), 23u);
+  EXPECT_GT(plain[2].size(), 100u);
+  // A damaged rule is refused, not misread.
+  std::string cut = blobs[2].substr(0, 30);
+  EXPECT_THROW(rl::db::chunkRelation(cut.data(), cut.size()), rl::db::DbError);
+}
+
+// A real run (noisy sensing, the pseudo-differentiator): its declared rules are
+// stored as rules, and every channel reads back bit for bit — whole, alone,
+// across a chunk boundary, after incremental flushes.
+TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
+  const rl::lab::ScenarioLibrary lib(rl::lab::defaultScenarioDir());
+  rl::lab::RunOptions opt;
+  opt.controller = "smc";
+  rl::lab::Run run(rl::lab::buildExperiment(lib.get("ch2-cool-tracking"), opt));
+  const auto& rec = run.recorder();
+  const int dq1 = rec.channelIndex("dq1"), q1 = rec.channelIndex("q1"), t = rec.channelIndex("t");
+  ASSERT_GE(dq1, 0);
+  ASSERT_EQ(rec.channels()[static_cast<std::size_t>(dq1)].derivation.kind, rl::lab::Derivation::Kind::filtered_difference);
+  ASSERT_EQ(rec.channels()[static_cast<std::size_t>(dq1)].derivation.of, q1);
+  TempDir dir;
+  Database db(dir.path / "rules.db");
+  auto m = meta();
+  nlohmann::json ch = nlohmann::json::array();
+  for (const auto& c : rec.channels())
+    ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
+  m.channels = ch;
+  m.id = db.createRun(m);
+  std::size_t flushed = 0;
+  while (run.status() == rl::lab::RunStatus::running) {
+    for (int k = 0; k < 3000 && run.step(); ++k) run.reserveAhead();
+    const std::size_t upTo = rec.published();
+    db.flushRun(m, rec, flushed, upTo);
+    flushed = upTo;
+  }
+  const std::size_t rows = rec.published();
+  ASSERT_EQ(rows, 10001u);
+  auto fin = m;
+  fin.status = "completed";
+  fin.rows = static_cast<long long>(rows);
+  db.storeRun(fin, rec, rows, flushed);
+  auto countOf = [&](int channel, int bytes) {
+    return db.read([&](sqlite3* h) {
+      rl::db::Stmt s(h, "SELECT count(*) FROM series WHERE run_id=? AND channel=? AND length(data)=?");
+      s.bind(1, m.id).bind(2, static_cast<long long>(channel)).bind(3, static_cast<long long>(bytes));
+      s.step();
+      return s.i64(0);
+    });
+  };
+  EXPECT_EQ(countOf(dq1, 31), 2) << "dq1 as the rule in both chunks";
+  EXPECT_EQ(countOf(t, 23), 2) << "t as the rule in both chunks";
+  const auto all = db.loadSeries(m.id);
+  ASSERT_EQ(all->published(), rows);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
+  for (const std::vector<std::size_t>& pick :
+       {std::vector<std::size_t>{static_cast<std::size_t>(dq1)}, std::vector<std::size_t>{static_cast<std::size_t>(t)},
+        std::vector<std::size_t>{static_cast<std::size_t>(t), static_cast<std::size_t>(dq1), static_cast<std::size_t>(q1)}}) {
+    const auto page = db.loadRows(m.id, 8000, 1500, pick);
+    ASSERT_EQ(page->published(), 1500u);
+    for (std::size_t i = 0; i < 1500; ++i)
       for (std::size_t k = 0; k < pick.size(); ++k)
         ASSERT_TRUE(sameBits(page->at(i, k), rec.at(8000 + i, pick[k]))) << pick[k] << " row " << 8000 + i;
   }

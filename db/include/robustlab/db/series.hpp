@@ -10,7 +10,8 @@
 // format 1][1: transform][zstd frame of n·8 bytes]. Only integer arithmetic,
 // so the round trip is exact on any build. Chunks written before the zigzag
 // transforms (none, delta, xor, second-order delta) still decode. Transform 32:
-// a relation to other channels of the same rows (encodeChunkGroup).
+// a relation to other channels of the same rows, or a rule the run declared
+// for the channel (encodeChunkGroup).
 //
 // A running run is flushed incrementally: writeSeries(from, to) writes the
 // chunks rows [from, to) touch, the last one possibly partial; the next flush
@@ -47,11 +48,20 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
 // computed it (e = q − q_d) — is stored as that relation (7 bytes) instead of
 // its values; the others as encodeChunk. Only channels stored as values are
 // referred to, so one level of decoding resolves every relation.
-std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best = true);
-// The relation a blob holds, if it is one: kind 0 copy of `a`, 1 the difference a − b.
+//
+// `rules` (one per channel, or none): how the run computes a channel
+// (lab::Derivation) — t = k·Ts (kind 3: the chunk's first row `firstRow` and the step, 23 bytes), a velocity
+// estimate filtered from a channel stored as values (kind 2: α, β and the chunk's first value, 31 bytes) —
+// kept as that rule where it holds on every row of the range, bit for bit.
+std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best = true,
+                                          std::span<const lab::Derivation> rules = {}, std::size_t firstRow = 0);
+// The relation a blob holds, if it is one: kind 0 copy of `a`, 1 the difference a − b,
+// 2 c[0] = first, c[k] = alpha·c[k−1] + beta·(a[k] − a[k−1]), 3 c[k] = (row0 + k)·alpha.
 struct ChunkRelation {
   unsigned kind = 0;
   std::size_t a = 0, b = 0;
+  double alpha = 0, beta = 0, first = 0;
+  std::size_t row0 = 0;
 };
 std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes);
 // Decodes a group written by encodeChunkGroup (all channels of one row range).

@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -22,12 +23,28 @@
 
 namespace rl::lab {
 
+// How the run computes a channel from the row index or from another channel of
+// the recording, when it does (declared with the layout, where the channel is
+// computed): the database may then store the rule instead of the values, for
+// the rows where it holds bit for bit (db/series.hpp checks every row).
+struct Derivation {
+  enum class Kind : std::uint8_t {
+    none,
+    row_times,  // c[k] = k · a (the run's time t = k·Ts)
+    filtered_difference,  // c[k] = a · c[k−1] + b · (of[k] − of[k−1]) (the velocity estimate from q)
+  };
+  Kind kind = Kind::none;
+  int of = -1;  // filtered_difference: the channel differenced
+  double a = 0, b = 0;
+};
+
 struct Channel {
   std::string name;   // "t", "q1", "qd1", "e1", "tau1", "s1", "q_true1", ...
   std::string unit;   // "s", "rad", "N·m", ...
   std::string group;  // "time", "q", "q_d", "e", "tau", "signal", "q_true", "dq", "dq_true", "dq_d"
   int joint = -1;     // 0-based joint index, -1 when not per joint
   std::string description;
+  Derivation derivation{};
 };
 
 class Recorder {

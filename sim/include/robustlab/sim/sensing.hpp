@@ -52,6 +52,15 @@ class Sensor {
   // the velocity and acceleration estimates still run.
   void measureReading(CVecRef qRead, CVecRef qdRead, Measurement& out) noexcept;
   const SensingConfig& config() const { return config_; }
+  // The pseudo-differentiator as it runs each period: v[k] = a·v[k−1] + b·(q[k] − q[k−1]),
+  // the same for the acceleration from v (Tustin's discretisation of s/(T s + 1)).
+  struct Filter {
+    double a, b;
+  };
+  Filter velocityFilter() const noexcept {
+    const double T = config_.filterT;
+    return {(2 * T - Ts_) / (2 * T + Ts_), 2.0 / (2 * T + Ts_)};
+  }
 
  private:
   void estimate(const Vec& qm, CVecRef qdTrue, Measurement& out) noexcept;
