@@ -1,0 +1,208 @@
+// The value codec of a series chunk (db/series.hpp): an integer transform of
+// the float64 bit patterns, a byte shuffle and zstd; bit-exact on any build.
+#include "robustlab/db/series.hpp"
+
+#include "robustlab/db/error.hpp"
+#include "series_format.hpp"
+
+#include <zstd.h>
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+
+namespace rl::db {
+
+static_assert(std::endian::native == std::endian::little, "series blobs hold little-endian float64 bit patterns");
+
+using namespace series_format;
+
+namespace {
+
+constexpr int kLevel = 3;
+constexpr int kMaxOrder = 6;
+
+bool isZigzag(unsigned t) { return t >= zigzag0 && t <= zigzag0 + kMaxOrder; }
+
+std::uint64_t zigzag(std::uint64_t v) { return (v << 1) ^ (0 - (v >> 63)); }
+std::uint64_t unzigzag(std::uint64_t v) { return (v >> 1) ^ (0 - (v & 1)); }
+
+// w ← its first difference (w[-1] taken as 0), in place, wrapping.
+void differenceInPlace(std::vector<std::uint64_t>& w) {
+  std::uint64_t prev = 0;
+  for (auto& x : w) {
+    const std::uint64_t cur = x;
+    x = cur - prev;
+    prev = cur;
+  }
+}
+
+// w ← its running sum: the inverse of differenceInPlace.
+void prefixSumInPlace(std::vector<std::uint64_t>& w) {
+  std::uint64_t acc = 0;
+  for (auto& x : w) x = acc += x;
+}
+
+// The cost estimate of residuals: their significant bits once zigzag-coded.
+std::uint64_t significantBits(const std::vector<std::uint64_t>& w) {
+  std::uint64_t bits = 0;
+  for (auto x : w) bits += static_cast<std::uint64_t>(std::bit_width(zigzag(x)));
+  return bits;
+}
+
+struct Contexts {
+  ZSTD_CCtx* c = ZSTD_createCCtx();
+  ZSTD_DCtx* d = ZSTD_createDCtx();
+  ~Contexts() {
+    ZSTD_freeCCtx(c);
+    ZSTD_freeDCtx(d);
+  }
+};
+Contexts& contexts() {
+  thread_local Contexts ctx;
+  return ctx;
+}
+
+// The residuals of transform t (xorPrev or zigzag0 + p) of the bit patterns u.
+void forward(const std::vector<std::uint64_t>& u, unsigned t, std::vector<std::uint64_t>& w) {
+  w = u;
+  if (t == xorPrev) {
+    for (std::size_t i = w.size(); i-- > 1;) w[i] ^= u[i - 1];
+    return;
+  }
+  for (unsigned p = 0; p < t - zigzag0; ++p) differenceInPlace(w);
+  for (auto& x : w) x = zigzag(x);
+}
+
+// Undoes any transform, the first written ones (0–3) included.
+void inverse(std::vector<std::uint64_t>& w, unsigned t) {
+  const std::size_t n = w.size();
+  if (isZigzag(t)) {
+    for (auto& x : w) x = unzigzag(x);
+    for (unsigned p = 0; p < t - zigzag0; ++p) prefixSumInPlace(w);
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t p1 = i >= 1 ? w[i - 1] : 0, p2 = i >= 2 ? w[i - 2] : 0;
+    switch (t) {
+      case delta: w[i] = w[i] + p1; break;
+      case xorPrev: w[i] = w[i] ^ p1; break;
+      case delta2: w[i] = w[i] + (2 * p1 - p2); break;
+      default: break;
+    }
+  }
+}
+
+// The orders of difference worth a trial compression: the two whose residuals
+// have the fewest significant bits.
+std::pair<unsigned, unsigned> likelyOrders(const std::vector<std::uint64_t>& u) {
+  std::vector<std::uint64_t> w = u;
+  std::uint64_t bestBits = ~0ULL, secondBits = ~0ULL;
+  unsigned best = 1, second = 0;
+  for (unsigned p = 0; p <= kMaxOrder; ++p) {
+    if (p) differenceInPlace(w);
+    const auto bits = significantBits(w);
+    if (bits < bestBits) {
+      second = best, secondBits = bestBits;
+      best = p, bestBits = bits;
+    } else if (bits < secondBits) {
+      second = p, secondBits = bits;
+    }
+  }
+  return {best, second};
+}
+
+// Byte b of value i goes to b·n + i.
+void shuffle(const std::vector<std::uint64_t>& w, std::string& out) {
+  const std::size_t n = w.size();
+  out.resize(n * 8);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t b = 0; b < 8; ++b) out[b * n + i] = static_cast<char>((w[i] >> (8 * b)) & 0xff);
+}
+
+void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t>& w) {
+  w.assign(n, 0);
+  for (std::size_t b = 0; b < 8; ++b)
+    for (std::size_t i = 0; i < n; ++i) w[i] |= static_cast<std::uint64_t>(in[b * n + i]) << (8 * b);
+}
+
+}  // namespace
+
+std::string encodeChunk(std::span<const double> values, bool bestOf) {
+  const std::size_t n = values.size();
+  std::vector<std::uint64_t> u(n), w;
+  if (n) std::memcpy(u.data(), values.data(), n * 8);
+  std::string shuffled, best;
+  unsigned char bestT = stored;
+  std::string frame(ZSTD_compressBound(n * 8), '\0');
+  // Candidates: the two orders of difference whose residuals are smallest, and
+  // xor with the previous value; compared at zstd's fastest level, the winner
+  // of a chunk that stays is then compressed at kLevel. A partial chunk (the
+  // next flush rewrites it) takes the first difference at once.
+  std::vector<unsigned> candidates;
+  if (bestOf) {
+    const auto [a, b] = likelyOrders(u);
+    candidates = {zigzag0 + a, zigzag0 + b, xorPrev};
+  } else {
+    candidates = {zigzag0 + 1};
+  }
+  for (unsigned t : candidates) {
+    forward(u, t, w);
+    shuffle(w, shuffled);
+    const std::size_t size =
+        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), 1);
+    if (ZSTD_isError(size)) continue;
+    if (best.empty() || size < best.size()) {
+      best.assign(frame.data(), size);
+      bestT = static_cast<unsigned char>(t);
+    }
+  }
+  if (bestOf && !best.empty()) {
+    forward(u, bestT, w);
+    shuffle(w, shuffled);
+    const std::size_t size =
+        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
+    if (!ZSTD_isError(size) && size < best.size()) best.assign(frame.data(), size);
+  }
+  std::string out;
+  if (best.empty() || best.size() + 2 >= n * 8) {
+    // Incompressible: kept as is (still 2 bytes longer than raw, so never taken for format 0).
+    out.resize(2 + n * 8);
+    out[0] = static_cast<char>(kFormat);
+    out[1] = static_cast<char>(stored);
+    if (n) std::memcpy(out.data() + 2, values.data(), n * 8);
+    return out;
+  }
+  out.reserve(2 + best.size());
+  out += static_cast<char>(kFormat);
+  out += static_cast<char>(bestT);
+  out += best;
+  return out;
+}
+
+void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
+  const auto* p = static_cast<const unsigned char*>(blob);
+  const std::size_t n = out.size();
+  if (bytes == n * 8) {  // format 0: raw float64 (databases before compression)
+    if (n) std::memcpy(out.data(), p, n * 8);
+    return;
+  }
+  if (bytes < 2 || p[0] != kFormat) throw DbError("series chunk: unknown format");
+  const auto t = static_cast<Transform>(p[1]);
+  if (t == relation) throw DbError("series chunk: a relation to other channels, decoded with them (readSeries)");
+  if (t == stored) {
+    if (bytes != 2 + n * 8) throw DbError("series chunk: stored chunk of the wrong size");
+    if (n) std::memcpy(out.data(), p + 2, n * 8);
+    return;
+  }
+  if (t != none && t != delta && t != xorPrev && t != delta2 && !isZigzag(t)) throw DbError("series chunk: unknown transform");
+  std::string shuffled(n * 8, '\0');
+  const std::size_t got = ZSTD_decompressDCtx(contexts().d, shuffled.data(), shuffled.size(), p + 2, bytes - 2);
+  if (ZSTD_isError(got) || got != n * 8)
+    throw DbError(std::string("series chunk: damaged (") + (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size") + ")");
+  std::vector<std::uint64_t> w;
+  unshuffle(reinterpret_cast<const unsigned char*>(shuffled.data()), n, w);
+  inverse(w, t);
+  if (n) std::memcpy(out.data(), w.data(), n * 8);
+}
+}  // namespace rl::db
