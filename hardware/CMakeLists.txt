@@ -19,6 +19,8 @@ add_library(robustlab_hardware
   src/arm_status.cpp
   src/safety.cpp
   src/arm.cpp
+  src/arm_cycle.cpp
+  src/arm_approach.cpp
   src/calibration.cpp
   src/commands.cpp
   src/setup_commands.cpp
