@@ -7,6 +7,7 @@
 #include "robustlab/hardware/emulator.hpp"
 #include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/hardware/realtime.hpp"
+#include "../support/run_command.hpp"
 
 #include <gtest/gtest.h>
 
@@ -41,15 +42,7 @@ std::string readAll(const std::string& path) {
 
 #ifdef LABCTL_PATH
 std::pair<int, std::string> labctl(const std::vector<std::string>& args) {
-  std::string cmd = LABCTL_PATH;
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int st = p ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return rl::test::runCommand(LABCTL_PATH, args);
 }
 #endif
 

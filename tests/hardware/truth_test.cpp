@@ -4,6 +4,7 @@
 #include "robustlab/hardware/local_backend.hpp"
 #include "robustlab/hardware/emulator.hpp"
 #include "robustlab/hardware/port_lock.hpp"
+#include "../support/run_command.hpp"
 
 #include <gtest/gtest.h>
 
@@ -67,15 +68,7 @@ bool torqueOn(PtyEmulator& emu, std::uint8_t id) {
 
 // Runs `labctl args…` and returns {exit code, stderr + stdout}.
 std::pair<int, std::string> labctl(const std::vector<std::string>& args) {
-  std::string cmd = LABCTL_PATH;
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return rl::test::runCommand(LABCTL_PATH, args);
 }
 
 }  // namespace

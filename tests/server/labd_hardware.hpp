@@ -3,6 +3,7 @@
 // over the emulator's link once nobody else holds it.
 #pragma once
 
+#include "../support/run_command.hpp"
 #include "labd_client.hpp"
 
 #include "robustlab/hardware/bus.hpp"
@@ -117,15 +118,7 @@ inline std::optional<std::array<rl::hw::TorqueState, 3>> readTorqueBack(const st
 
 // Runs `labctl args…`; returns {exit code, output}.
 inline std::pair<int, std::string> labctl(const std::vector<std::string>& args) {
-  std::string cmd = LABCTL_PATH;
-  for (const auto& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return rl::test::runCommand(LABCTL_PATH, args);
 }
 
 // The run's event list (GET /api/runs/{id}).

@@ -171,14 +171,9 @@ TEST(LabdHardware, TheSerialPortIsExclusive) {
   EXPECT_EQ(code, 1) << out;
   EXPECT_NE(out.find("in use by " + who), std::string::npos) << out;
   // A second labd on the same port does not start.
-  const std::string cmd = std::string(LABD_PATH) + " --port 0 --db '" + (dir / "second.db").string() +
-                          "' --hardware '" + emu.link().string() + "' 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string second;
-  char buf[512];
-  while (p && fgets(buf, sizeof buf, p)) second += buf;
-  const int st = p ? pclose(p) : -1;
-  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) != 0) << second;
+  const auto [secondCode, second] =
+      rl::test::runCommand(LABD_PATH, {"--port", "0", "--db", (dir / "second.db").string(), "--hardware", emu.link().string()});
+  EXPECT_GT(secondCode, 0) << second;
   EXPECT_NE(second.find("in use by " + who), std::string::npos) << second;
   const json end = waitEnded(port, id, 30);
   EXPECT_EQ(end.value("status", ""), "completed") << end.dump();
