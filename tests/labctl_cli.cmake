@@ -151,3 +151,10 @@ if(pos LESS 0)
   message(FATAL_ERROR "scenarios --json does not list the constant_c2 variant")
 endif()
 message(STATUS "labctl number, bounds and task-space checks passed")
+
+# The Markdown table: a | inside a column title is escaped, so the table keeps its columns.
+expect_exit(0 ${LABCTL} compare ch2-regulation --markdown)
+string(FIND "${LAST_OUT}" "| max\\|e\\| | ‖u‖ | max\\|u\\| |" pos)
+if(pos LESS 0)
+  message(FATAL_ERROR "compare --markdown: the titles max|e| and max|u| are not escaped: ${LAST_OUT}")
+endif()

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <iomanip>
 #include <sstream>
+#include <string_view>
 
 namespace rl::lab {
 
@@ -122,8 +123,11 @@ std::string rowController(const nlohmann::json& r) {
 void printMetricsMarkdown(const nlohmann::json& doc, std::ostream& out) {
   out << "| joint | controller | status | units |";
   for (const auto& c : kCols) {
-    std::string title = c.title;  // "max|e|" → "max\|e\|": a bare | would split the cell
-    for (std::size_t p = 0; (p = title.find('|', p)) != std::string::npos; p += 2) title.insert(p, "\\");
+    std::string title;  // "max|e|" → "max\|e\|": a bare | would split the cell
+    for (const char ch : std::string_view(c.title)) {
+      if (ch == '|') title += '\\';
+      title += ch;
+    }
     out << " " << title << " |";
   }
   out << "\n|---|---|---|---|";
