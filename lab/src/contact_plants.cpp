@@ -1,6 +1,7 @@
 #include "robustlab/lab/contact_plants.hpp"
 
 #include "robustlab/lab/json_util.hpp"
+#include "robustlab/lab/plants.hpp"
 #include "robustlab/sim/bullet_plant.hpp"
 
 namespace rl::lab {
@@ -8,10 +9,6 @@ namespace rl::lab {
 using namespace json_util;
 
 namespace {
-
-sim::Vec toVec(const std::vector<double>& v) {
-  return Eigen::Map<const sim::Vec>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
 
 Eigen::Vector3d vector3(const json& v, const std::string& where) {
   const auto x = numbers(v, where);
@@ -75,16 +72,7 @@ PlantBuild buildContactPlant(const Scenario& s, bool ideal, bool bullet) {
   }
   cfg.controlPeriod = s.controlPeriod;
   cfg.dt = s.dt;
-  if (!ideal && p.contains("friction") && !p.at("friction").is_null()) {
-    const json& f = p.at("friction");
-    if (f.contains("viscous")) cfg.friction.viscous = toVec(perJoint(f.at("viscous"), s.dof, where + ".friction.viscous"));
-    if (f.contains("coulomb")) cfg.friction.coulomb = toVec(perJoint(f.at("coulomb"), s.dof, where + ".friction.coulomb"));
-  }
-  if (p.contains("torque_limit") && !p.at("torque_limit").is_null()) {
-    cfg.torqueLimit = toVec(perJoint(p.at("torque_limit"), s.dof, where + ".torque_limit"));
-    for (Eigen::Index i = 0; i < cfg.torqueLimit.size(); ++i)
-      if (!(cfg.torqueLimit[i] >= 0)) throw ScenarioError(where + ".torque_limit: values must be ≥ 0");
-  }
+  readJointLimits(p, s.dof, ideal, where, cfg.friction, cfg.torqueLimit);
   cfg.walls = contactWalls(p, where);
   cfg.toolRadius = numberOr(p, "tool_radius", cfg.toolRadius, where);
   cfg.wallDamping = numberOr(p, "wall_damping", cfg.wallDamping, where);

@@ -42,16 +42,7 @@ PlantBuild buildRigidBody(const Scenario& s, bool ideal) {
   if (integ == "rk4") cfg.integrator = sim::Integrator::rk4;
   else if (integ == "semi_implicit_euler") cfg.integrator = sim::Integrator::semi_implicit_euler;
   else throw ScenarioError(where + ".integrator: '" + integ + "'; allowed: rk4, semi_implicit_euler", {"rk4", "semi_implicit_euler"});
-  if (!ideal && p.contains("friction") && !p.at("friction").is_null()) {
-    const json& f = p.at("friction");
-    if (f.contains("viscous")) cfg.friction.viscous = toVec(perJoint(f.at("viscous"), s.dof, where + ".friction.viscous"));
-    if (f.contains("coulomb")) cfg.friction.coulomb = toVec(perJoint(f.at("coulomb"), s.dof, where + ".friction.coulomb"));
-  }
-  if (p.contains("torque_limit") && !p.at("torque_limit").is_null()) {
-    cfg.torqueLimit = toVec(perJoint(p.at("torque_limit"), s.dof, where + ".torque_limit"));
-    for (Eigen::Index i = 0; i < cfg.torqueLimit.size(); ++i)
-      if (!(cfg.torqueLimit[i] >= 0)) throw ScenarioError(where + ".torque_limit: values must be ≥ 0");
-  }
+  readJointLimits(p, s.dof, ideal, where, cfg.friction, cfg.torqueLimit);
   if (!ideal && p.contains("changes")) {
     const json& changes = p.at("changes");
     for (std::size_t i = 0; i < changes.size(); ++i) {
@@ -203,6 +194,20 @@ PlantBuild buildServo(const Scenario& s, bool ideal, sim::CommandKind command) {
 }
 
 }  // namespace
+
+void readJointLimits(const json& p, int dof, bool ideal, const std::string& where, sim::Friction& friction,
+                     sim::Vec& torqueLimit) {
+  if (!ideal && p.contains("friction") && !p.at("friction").is_null()) {
+    const json& f = p.at("friction");
+    if (f.contains("viscous")) friction.viscous = toVec(perJoint(f.at("viscous"), dof, where + ".friction.viscous"));
+    if (f.contains("coulomb")) friction.coulomb = toVec(perJoint(f.at("coulomb"), dof, where + ".friction.coulomb"));
+  }
+  if (p.contains("torque_limit") && !p.at("torque_limit").is_null()) {
+    torqueLimit = toVec(perJoint(p.at("torque_limit"), dof, where + ".torque_limit"));
+    for (Eigen::Index i = 0; i < torqueLimit.size(); ++i)
+      if (!(torqueLimit[i] >= 0)) throw ScenarioError(where + ".torque_limit: values must be ≥ 0");
+  }
+}
 
 std::vector<std::string> plantTypes() { return {"rigid_body", "bullet", "rigid_body_walls", "servo"}; }
 

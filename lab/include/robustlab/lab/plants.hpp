@@ -25,4 +25,9 @@ sim::ModelPtr buildModel(const nlohmann::json& j, const std::string& where);
 sim::SensingConfig buildSensing(const Scenario& s, std::uint64_t seed);
 sim::JointSpaceReference buildReference(const Scenario& s);
 
+// A plant object's joint friction (left as is for an ideal plant) and torque
+// limits (≥ 0), per joint; ScenarioError naming the field at fault.
+void readJointLimits(const nlohmann::json& p, int dof, bool ideal, const std::string& where, sim::Friction& friction,
+                     sim::Vec& torqueLimit);
+
 }  // namespace rl::lab
