@@ -136,7 +136,8 @@ void ArmPlant::closeEpisodesLocked() noexcept {
   if (overrunActive_) {
     overrunActive_ = false;
     t_ = overrunStart_;
-    log(EventKind::overrun, -1, static_cast<double>(overrunCycles_), options_.controlPeriod, saved - overrunStart_);
+    log(EventKind::overrun, -1, static_cast<double>(overrunCycles_), options_.controlPeriod, saved - overrunStart_,
+        overrunWhat_);
   }
   t_ = saved;
 }
@@ -247,7 +248,8 @@ sim::PlantStepResult ArmPlant::step(sim::CVecRef command) noexcept {
   health_.lastCycle = cycle;
   health_.maxCycle = std::max(health_.maxCycle, cycle);
   health_.meanCycle += (cycle - health_.meanCycle) / static_cast<double>(++health_.cycles);
-  const bool overrun = tRead0 - due > 0.2 * Ts || cycle > Ts;
+  const std::uint8_t overrun = static_cast<std::uint8_t>((tRead0 - due > 0.2 * Ts ? overran::late_start : 0) |
+                                                         (cycle > Ts ? overran::long_cycle : 0));
   if (overrun) {
     ++health_.overruns;
     ++stats_.overruns;
@@ -255,13 +257,15 @@ sim::PlantStepResult ArmPlant::step(sim::CVecRef command) noexcept {
       overrunActive_ = true;
       overrunStart_ = t_ - Ts;
       overrunCycles_ = 0;
+      overrunWhat_ = 0;
     }
     ++overrunCycles_;
+    overrunWhat_ |= overrun;
   } else if (overrunActive_) {
     overrunActive_ = false;
     const double saved = t_;
     t_ = overrunStart_;
-    log(EventKind::overrun, -1, static_cast<double>(overrunCycles_), Ts, saved - overrunStart_);
+    log(EventKind::overrun, -1, static_cast<double>(overrunCycles_), Ts, saved - overrunStart_, overrunWhat_);
     t_ = saved;
   }
   if (read) lastGoodRead_ = tEnd;

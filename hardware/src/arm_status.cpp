@@ -81,6 +81,12 @@ const char* saturationText(std::uint8_t m) {
   return texts[m & 7];
 }
 
+const char* overrunText(std::uint8_t m) {
+  static const char* const texts[4] = {"", "started late", "bus cycle longer than the period",
+                                       "started late, bus cycle longer than the period"};
+  return texts[m & 3];
+}
+
 sim::PlantEvent toPlantEvent(const ArmEvent& e) noexcept {
   sim::PlantEvent p;
   p.t = e.t;
@@ -90,7 +96,7 @@ sim::PlantEvent toPlantEvent(const ArmEvent& e) noexcept {
   p.value = e.value;
   p.limit = e.limit;
   p.duration = e.duration;
-  p.detail = e.kind == EventKind::saturation ? saturationText(e.what) : "";
+  p.detail = e.kind == EventKind::saturation ? saturationText(e.what) : e.kind == EventKind::overrun ? overrunText(e.what) : "";
   return p;
 }
 
@@ -176,6 +182,7 @@ nlohmann::json toJson(const ArmEvent& e, const ArmConfig* c) {
                       {"value", e.value}, {"limit", e.limit}};
   if (e.duration > 0 || e.kind == EventKind::saturation || e.kind == EventKind::overrun) j["duration"] = e.duration;
   if (e.kind == EventKind::saturation) j["what"] = saturationText(e.what);
+  if (e.kind == EventKind::overrun) j["what"] = overrunText(e.what);
   if (c && e.joint >= 0 && e.joint < c->dof()) j["joint_name"] = c->joints[static_cast<std::size_t>(e.joint)].name;
   return j;
 }

@@ -13,10 +13,17 @@ class VirtualPacer final : public Pacer {
  public:
   explicit VirtualPacer(LoopbackTransport& w) : w_(w) {}
   double now() noexcept override { return w_.seconds(); }
-  void sleepUntil(double t) noexcept override { w_.wait(t - w_.seconds()); }
+  void sleepUntil(double t) noexcept override {
+    // A late wake-up where a test asks for one (the operating system's doing on a real machine).
+    const double extra = ++sleeps_ == lateAt ? lateBy : 0.0;
+    w_.wait(t + extra - w_.seconds());
+  }
+  long lateAt = -1;   // the sleep (1-based) that wakes late
+  double lateBy = 0;  // s
 
  private:
   LoopbackTransport& w_;
+  long sleeps_ = 0;
 };
 
 struct ArmRig {

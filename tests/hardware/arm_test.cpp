@@ -249,6 +249,44 @@ TEST(ArmSafety, CommunicationTimeoutStopsTheRun) {
   for (std::uint8_t id : {1, 2, 3}) EXPECT_FALSE(r.torqueOn(id));  // the broadcast got through
 }
 
+// An overrun episode says why: a cycle that started late (the driver woken
+// after the sampling instant) or one whose bus time passed the period; too
+// many make the run degraded.
+TEST(ArmOverruns, ALateWakeUpIsOneOverrunThatSaysItStartedLate) {
+  ArmRig r({}, ArmConfig::coolArm(), positionMode(0.005));
+  r.arm.reset(Vec::Zero(3), Vec::Zero(3));
+  r.pacer.lateAt = 100;
+  r.pacer.lateBy = 0.002;  // 2 ms late: more than 0.2·Ts
+  for (int k = 0; k < 300; ++k) ASSERT_EQ(r.arm.step(Vec::Zero(3)).status, rl::sim::PlantStatus::ok);
+  r.arm.finishRun();
+  EXPECT_EQ(r.arm.stats().overruns, 1);
+  std::vector<ArmEvent> overruns;
+  for (const auto& e : r.arm.events())
+    if (e.kind == EventKind::overrun) overruns.push_back(e);
+  ASSERT_EQ(overruns.size(), 1u);
+  EXPECT_EQ(overruns[0].value, 1.0) << "one cycle";
+  EXPECT_EQ(overruns[0].what, overran::late_start);
+  EXPECT_EQ(toJson(overruns[0], nullptr).value("what", ""), "started late");
+  EXPECT_STREQ(toPlantEvent(overruns[0]).detail, "started late");
+  EXPECT_FALSE(verdictOf(r.arm.stats(), ArmConfig::coolArm()).degraded);
+}
+
+TEST(ArmOverruns, ABusSlowerThanThePeriodOverrunsAndTheRunIsDegraded) {
+  // 0.5 ms: less than one bus cycle of three servos at 1 Mbps.
+  ArmRig r({}, ArmConfig::coolArm(), positionMode(0.0005));
+  r.arm.reset(Vec::Zero(3), Vec::Zero(3));
+  for (int k = 0; k < 100; ++k) ASSERT_EQ(r.arm.step(Vec::Zero(3)).status, rl::sim::PlantStatus::ok);
+  r.arm.finishRun();
+  EXPECT_GE(r.arm.stats().overruns, 99);
+  bool longCycle = false;
+  for (const auto& e : r.arm.events())
+    if (e.kind == EventKind::overrun) longCycle = longCycle || (e.what & overran::long_cycle);
+  EXPECT_TRUE(longCycle);
+  const auto v = verdictOf(r.arm.stats(), ArmConfig::coolArm());
+  EXPECT_TRUE(v.degraded);
+  EXPECT_NE(v.reason.find("cycles overran their period"), std::string::npos) << v.reason;
+}
+
 TEST(ArmSafety, EmergencyStop) {
   ArmRig r({}, ArmConfig::coolArm(), positionMode(0.01));
   r.arm.reset(Vec::Zero(3), Vec::Zero(3));

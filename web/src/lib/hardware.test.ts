@@ -57,6 +57,9 @@ describe('hardware state as read back', () => {
       '4R saturated (torque, speed) for 0.42 s at 3.1 s',
     );
     expect(eventText({ kind: 'emergency_stop', joint: -1 })).toBe('arm emergency stop');
+    expect(eventText({ kind: 'overrun', joint: -1, what: 'started late', duration: 0.005, t: 4.44 })).toBe(
+      'arm overran its period (started late) for 0.005 s at 4.4 s',
+    );
     const s = { backend: 'hardware', events: [{ kind: 'approach_done', safety: false }, { kind: 'overrun', safety: true }, { kind: 'hold', safety: true }] };
     expect(recentSafetyEvents(s).map((e) => e.kind)).toEqual(['hold', 'overrun']);
   });

@@ -174,7 +174,7 @@ const EVENT_WORDS: Record<string, string> = {
 export function eventText(e: HardwareEvent): string {
   const who = e.joint_name ?? (e.joint !== undefined && e.joint >= 0 ? `joint ${e.joint + 1}` : 'arm');
   let text = `${who} ${EVENT_WORDS[e.kind] ?? e.kind.replace(/_/g, ' ')}`;
-  if (e.kind === 'saturation' && e.what) text += ` (${e.what})`;
+  if ((e.kind === 'saturation' || e.kind === 'overrun') && e.what) text += ` (${e.what})`;
   if ((e.kind === 'saturation' || e.kind === 'overrun') && e.duration !== undefined) text += ` for ${fmtNum(e.duration, 2)} s`;
   if (e.t !== undefined && e.t > 0) text += ` at ${fmtNum(e.t, 2)} s`;
   return text;

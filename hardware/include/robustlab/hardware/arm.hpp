@@ -112,6 +112,14 @@ inline constexpr std::uint8_t torque = 1, position = 2, speed = 4;
 }
 // "torque", "position, speed", …: static text.
 const char* saturationText(std::uint8_t mask);
+// Why cycles overran (ArmEvent::what of an overrun episode): the reads started
+// more than 0.2·Ts after their instant (the operating system woke the driver
+// late), or the bus time of the cycle passed Ts (slow or late replies).
+namespace overran {
+inline constexpr std::uint8_t late_start = 1, long_cycle = 2;
+}
+// "started late", "bus cycle longer than the period", both: static text.
+const char* overrunText(std::uint8_t mask);
 
 // The fault causes a step can return (static texts), indexed so that the
 // driver process can send them to labd: faultCause(faultCauseIndex(c)) == c.
@@ -125,7 +133,7 @@ struct ArmEvent {
   double value = 0;     // the offending value (rad, rad/s, °C, V, error bits; saturation: steps)
   double limit = 0;     // the limit it broke
   double duration = 0;  // episodes: s
-  std::uint8_t what = 0;  // saturation: mask of saturated::*
+  std::uint8_t what = 0;  // saturation: mask of saturated::*; overrun: mask of overran::*
 };
 
 // The event as the run loop collects it (sim::PlantEvent; static texts, no allocation).
@@ -300,6 +308,7 @@ class ArmPlant final : public sim::Plant {
   bool overrunActive_ = false;
   double overrunStart_ = 0;
   long long overrunCycles_ = 0;
+  std::uint8_t overrunWhat_ = 0;
   // Supervision.
   int superviseNext_ = 0;
   std::array<bool, kMaxJoints> tempWarned_{};
