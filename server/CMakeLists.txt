@@ -20,6 +20,8 @@ add_custom_target(robustlab_build_info
 add_library(robustlab_server
   src/frames.cpp
   src/run_manager.cpp
+  src/run_writer.cpp
+  src/live_run.cpp
   src/run_stream.cpp
   src/permissions.cpp
   src/access.cpp
