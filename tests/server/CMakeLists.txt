@@ -8,7 +8,7 @@ robustlab_test(test_server SOURCES test_labd.cpp test_labd_hardware.cpp test_lab
 target_compile_definitions(test_server PRIVATE LABD_PATH="$<TARGET_FILE:labd>" LABCTL_PATH="$<TARGET_FILE:labctl>")
 add_dependencies(test_server labd labctl)
 # Issue 18: what hostile clients, damaged or full disks, second instances and crashes must not do.
-robustlab_test(test_server_hardening SOURCES test_labd_hardening.cpp LIBS robustlab_db robustlab_server PkgConfig::SQLITE3)
+robustlab_test(test_server_hardening SOURCES test_labd_hardening.cpp test_labd_resources.cpp test_labd_storage.cpp LIBS robustlab_db robustlab_server PkgConfig::SQLITE3)
 target_compile_definitions(test_server_hardening PRIVATE LABD_PATH="$<TARGET_FILE:labd>" LABCTL_PATH="$<TARGET_FILE:labctl>")
 add_dependencies(test_server_hardening labd labctl)
 # Item 3 in a real browser: a page of another origin cannot drive labd (headless Chromium,
