@@ -5,6 +5,7 @@
 #include "series_format.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <map>
 
 namespace rl::db {
@@ -60,51 +61,61 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
   s.bind(1, id).bind(2, static_cast<long long>(first + count)).bind(3, static_cast<long long>(first));
   const std::size_t nc = channels.size();
   std::vector<std::vector<double>> cols(nc);
-  // Channels stored as a relation to others (encodeChunkGroup): resolved once the
-  // group's chunks are read, from the requested channels or, when a referent was
-  // not asked for, from its own chunk.
+  // Channels stored as a relation to others or as a rule (encodeChunkGroup):
+  // resolved once the group's chunks are read, referents first (a rule may refer
+  // to a rule), from the requested channels or, when a referent was not asked
+  // for, from its own chunk.
   std::vector<std::optional<ChunkRelation>> rels(nc);
+  std::vector<char> resolved(nc, 0);
   std::map<std::size_t, std::vector<double>> referents;  // stored channel → its values in this group
   Stmt ref(db, "SELECT count, data FROM series WHERE run_id=?1 AND channel=?2 AND first_row=?3");
   std::size_t next = first;  // next row to fill
   long long groupFirst = -1;
   std::size_t groupCount = 0, groupSeen = 0;
-  auto referent = [&](std::size_t channel) -> std::span<const double> {
+  const std::string run = "run " + std::to_string(id) + ": ";
+  std::function<std::span<const double>(std::size_t, std::size_t)> value;
+  auto resolve = [&](const ChunkRelation& r, std::span<double> out, std::size_t depth) {
+    if ((r.kind == 3 || r.kind == 4) && r.row0 != static_cast<std::size_t>(groupFirst))
+      throw DbError(run + "series chunk at row " + std::to_string(groupFirst) + " says it starts at row " +
+                    std::to_string(r.row0));
+    const auto refs = series_format::relationReferents(r);
+    for (std::size_t k : refs)
+      if (k >= layout.size()) throw DbError(run + "series chunk: a relation to a channel the run does not have");
+    const std::span<const double> a = refs.empty() ? std::span<const double>() : value(refs[0], depth + 1);
+    const std::span<const double> b = r.kind == 1 ? value(refs[1], depth + 1) : std::span<const double>();
+    applyRelation(r, a, b, out);
+  };
+  value = [&](std::size_t channel, std::size_t depth) -> std::span<const double> {
+    if (depth > layout.size()) throw DbError(run + "series chunk: relations that refer to each other");
     if (const auto it = column.find(channel); it != column.end()) {
-      if (rels[it->second]) throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a relation");
-      return cols[it->second];
+      const std::size_t k = it->second;
+      if (rels[k] && !resolved[k]) {
+        resolve(*rels[k], cols[k], depth);
+        resolved[k] = 1;
+      }
+      return cols[k];
     }
+    if (const auto it = referents.find(channel); it != referents.end()) return it->second;
+    ref.reset();
+    ref.bind(1, id).bind(2, static_cast<long long>(channel)).bind(3, groupFirst);
+    if (!ref.step())
+      throw DbError(run + "series chunk at row " + std::to_string(groupFirst) + " refers to channel " +
+                    std::to_string(channel) + ", which is missing");
+    if (static_cast<std::size_t>(ref.i64(0)) != groupCount) throw DbError(run + "series chunks of unequal length");
+    std::size_t bytes = 0;
+    const auto* blob = static_cast<const char*>(ref.blob(1, &bytes));
+    const std::string data(blob, bytes);
+    ref.reset();
     auto& values = referents[channel];
-    if (values.empty()) {
-      ref.reset();
-      ref.bind(1, id).bind(2, static_cast<long long>(channel)).bind(3, groupFirst);
-      if (!ref.step())
-        throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) +
-                      " refers to channel " + std::to_string(channel) + ", which is missing");
-      if (static_cast<std::size_t>(ref.i64(0)) != groupCount)
-        throw DbError("run " + std::to_string(id) + ": series chunks of unequal length");
-      std::size_t bytes = 0;
-      const void* blob = ref.blob(1, &bytes);
-      if (chunkRelation(blob, bytes)) throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a relation");
-      values.resize(groupCount);
-      decodeChunk(blob, bytes, values);
-    }
+    values.resize(groupCount);
+    if (const auto r = chunkRelation(data.data(), data.size())) resolve(*r, values, depth);
+    else decodeChunk(data.data(), data.size(), values);
     return values;
   };
   auto flush = [&] {
     if (groupFirst < 0) return;
-    if (groupSeen != nc)
-      throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) + " is missing a channel");
-    for (std::size_t c = 0; c < nc; ++c)
-      if (rels[c]) {
-        if (rels[c]->a >= layout.size() || rels[c]->b >= layout.size())
-          throw DbError("run " + std::to_string(id) + ": series chunk: a relation to a channel the run does not have");
-        if (rels[c]->row0 != static_cast<std::size_t>(groupFirst) && rels[c]->kind == 3)
-          throw DbError("run " + std::to_string(id) + ": series chunk at row " + std::to_string(groupFirst) +
-                        " says it starts at row " + std::to_string(rels[c]->row0));
-        applyRelation(*rels[c], rels[c]->kind == 3 ? std::span<const double>() : referent(rels[c]->a),
-                      rels[c]->kind == 1 ? referent(rels[c]->b) : std::span<const double>(), cols[c]);
-      }
+    if (groupSeen != nc) throw DbError(run + "series chunk at row " + std::to_string(groupFirst) + " is missing a channel");
+    for (std::size_t c = 0; c < nc; ++c) value(channels[c], 0);
     referents.clear();
     const auto g = static_cast<std::size_t>(groupFirst);
     if (g > next) throw DbError("run " + std::to_string(id) + ": series rows " + std::to_string(next) + "… are missing");
@@ -135,6 +146,7 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     auto& col = cols[k];
     col.resize(n);
     rels[k] = chunkRelation(blob, bytes);
+    resolved[k] = !rels[k];
     if (!rels[k]) decodeChunk(blob, bytes, col);
     ++groupSeen;
   }

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <span>
+#include <vector>
 
 namespace rl::db::series_format {
 
@@ -17,5 +18,7 @@ enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, z
 
 // The values of a relation from its referents' values (b used by kind 1 only, a by kinds 0–2).
 void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<const double> b, std::span<double> out);
+// The channels a relation refers to: {a, b} for a difference, none for row times, else {a}.
+std::vector<std::size_t> relationReferents(const ChunkRelation& r);
 
 }  // namespace rl::db::series_format

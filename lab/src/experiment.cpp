@@ -210,6 +210,20 @@ std::vector<Channel> channelLayout(const Experiment& e) {
     ch.push_back({sim::indexedName("dq_true", i + 1), posUnit(i) + "/s", "dq_true", i, "true velocity " + jn});
     if (!task) ch.push_back({sim::indexedName("dqd", i + 1), posUnit(i) + "/s", "dq_d", i, "reference velocity " + jn});
   }
+  // The measured position of a simulated sensor: the true one, the seeded noise, the quantisation.
+  if (e.sensor && !e.plant->measuresItself()) {
+    const auto& sc = e.sensor->config();
+    if (sc.noise > 0 || sc.quantum > 0)
+      for (int i = 0; i < n; ++i)
+        for (std::size_t k = 0; k < ch.size(); ++k)
+          if (ch[k].group == "q_true" && ch[k].joint == i) {
+            auto& d = ch[static_cast<std::size_t>(qColumn[static_cast<std::size_t>(i)])].derivation;
+            d = {Derivation::Kind::sensor, static_cast<int>(k), sc.noise, sc.quantum};
+            d.seed = sc.seed;
+            d.draws = n;
+            d.lane = i;
+          }
+  }
   return ch;
 }
 

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <limits>
 #include <random>
+#include <tuple>
 
 namespace {
 
@@ -306,8 +307,8 @@ TEST(SeriesCodec, DeclaredRulesAreStoredAsRulesWhereTheyHold) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<> noise(-1e-4, 1e-4);
   // 0 t, 1 q, 2 dq (filtered from q), 3 dq but one row off, 4 filtered from a later channel,
-  // 5 t declared from another first row, 6 q again (values).
-  std::vector<std::vector<double>> cols(7, std::vector<double>(rows));
+  // 5 t declared from another first row, 6 q again (values), 7 and 8 rules of each other (zeros).
+  std::vector<std::vector<double>> cols(9, std::vector<double>(rows));
   for (std::size_t i = 0; i < rows; ++i) {
     cols[0][i] = static_cast<double>(first + i) * Ts;
     cols[1][i] = std::sin(cols[0][i]) + noise(rng);
@@ -317,16 +318,21 @@ TEST(SeriesCodec, DeclaredRulesAreStoredAsRulesWhereTheyHold) {
     cols[6][i] = std::cos(cols[0][i]) + noise(rng);
   }
   for (std::size_t i = 0; i < rows; ++i) cols[4][i] = i == 0 ? 0.0 : a * cols[4][i - 1] + b * (cols[6][i] - cols[6][i - 1]);
-  std::vector<rl::lab::Derivation> rules(7);
+  std::vector<rl::lab::Derivation> rules(9);
   rules[0] = {K::row_times, -1, Ts, 0};
   rules[2] = rules[3] = {K::filtered_difference, 1, a, b};
   rules[4] = {K::filtered_difference, 6, a, b};
   rules[5] = {K::row_times, -1, Ts, 0};
+  rules[7] = {K::filtered_difference, 8, a, b};
+  rules[8] = {K::filtered_difference, 7, a, b};
   std::vector<std::span<const double>> in(cols.begin(), cols.end());
   const auto blobs = rl::db::encodeChunkGroup(in, true, rules, first);
   EXPECT_EQ(blobs[0].size(), 23u);
   EXPECT_EQ(blobs[2].size(), 31u);
-  for (std::size_t c : {1u, 3u, 4u, 5u, 6u}) EXPECT_GT(blobs[c].size(), 100u) << "channel " << c << ": its values";
+  EXPECT_EQ(blobs[4].size(), 31u) << "a rule may refer to a later channel";
+  for (std::size_t c : {1u, 3u, 5u, 6u}) EXPECT_GT(blobs[c].size(), 100u) << "channel " << c << ": its values";
+  // Two rules of each other: one of them is stored as values, so that decoding ends.
+  EXPECT_FALSE(rl::db::chunkRelation(blobs[7].data(), blobs[7].size()) && rl::db::chunkRelation(blobs[8].data(), blobs[8].size()));
   const auto t = rl::db::chunkRelation(blobs[0].data(), blobs[0].size());
   ASSERT_TRUE(t);
   EXPECT_EQ(t->kind, 3u);
@@ -349,6 +355,77 @@ TEST(SeriesCodec, DeclaredRulesAreStoredAsRulesWhereTheyHold) {
   // A damaged rule is refused, not misread.
   std::string cut = blobs[2].substr(0, 30);
   EXPECT_THROW(rl::db::chunkRelation(cut.data(), cut.size()), rl::db::DbError);
+}
+
+// The measured position of a simulated sensor (the true one plus the seeded
+// noise, quantised) is stored as the sensor's rule — with the generator's state
+// after the first chunk — and what refers to it (e = q − q_d, the velocity
+// estimate) refers to the rule; all of it back bit for bit.
+TEST(SeriesCodec, TheMeasuredPositionIsStoredAsTheSensorsRule) {
+  using K = rl::lab::Derivation::Kind;
+  const double Ts = 0.0005, T = 0.001, a = (2 * T - Ts) / (2 * T + Ts), b = 2.0 / (2 * T + Ts);
+  for (const auto& [first, noise, quantum] : {std::tuple<std::size_t, double, double>{0, 1e-4, 0.0},
+                                              {16384, 1e-4, 0.0}, {8192, 0.0, 0.00511827}, {8192, 1e-4, 0.001}}) {
+    const std::size_t rows = 3000;
+    // 0 q1, 1 q2 (measured), 2 qd1, 3 e1 = q1 − qd1, 4 q_true1, 5 q_true2, 6 dq1 (filtered from q1).
+    std::vector<std::vector<double>> cols(7, std::vector<double>(rows));
+    std::mt19937_64 g(77);
+    g.discard(first * 2);
+    for (std::size_t i = 0; i < rows; ++i) {
+      const double t = static_cast<double>(first + i) * Ts;
+      cols[4][i] = std::sin(t) + 0.3;
+      cols[5][i] = std::cos(1.3 * t);
+      for (int j = 0; j < 2; ++j) {
+        double x = cols[static_cast<std::size_t>(4 + j)][i];
+        if (noise > 0) {
+          const double u = static_cast<double>(g() >> 11) * 0x1.0p-53;
+          x += noise * (2 * u - 1);
+        }
+        if (quantum > 0) x = quantum * std::round(x / quantum);
+        cols[static_cast<std::size_t>(j)][i] = x;
+      }
+      cols[2][i] = std::sin(t + 0.1);
+      cols[3][i] = cols[0][i] - cols[2][i];
+      cols[6][i] = i == 0 ? 0.0 : a * cols[6][i - 1] + b * (cols[0][i] - cols[0][i - 1]);
+    }
+    std::vector<rl::lab::Derivation> rules(7);
+    for (int j = 0; j < 2; ++j) {
+      rules[static_cast<std::size_t>(j)] = {K::sensor, 4 + j, noise, quantum};
+      rules[static_cast<std::size_t>(j)].seed = 77;
+      rules[static_cast<std::size_t>(j)].draws = 2;
+      rules[static_cast<std::size_t>(j)].lane = j;
+    }
+    rules[6] = {K::filtered_difference, 0, a, b};
+    std::vector<std::span<const double>> in(cols.begin(), cols.end());
+    const auto blobs = rl::db::encodeChunkGroup(in, true, rules, first);
+    for (std::size_t j : {0u, 1u}) {
+      const auto r = rl::db::chunkRelation(blobs[j].data(), blobs[j].size());
+      ASSERT_TRUE(r) << "q" << j + 1 << " at row " << first;
+      EXPECT_EQ(r->kind, 4u);
+      EXPECT_EQ(r->a, 4 + j);
+      EXPECT_EQ(r->state.empty(), first == 0 || noise == 0);
+      EXPECT_LT(blobs[j].size(), 4000u);
+    }
+    const auto e = rl::db::chunkRelation(blobs[3].data(), blobs[3].size());
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->kind, 1u);
+    EXPECT_EQ(e->a, 0u) << "e refers to the measured q, itself a rule";
+    const auto dq = rl::db::chunkRelation(blobs[6].data(), blobs[6].size());
+    ASSERT_TRUE(dq);
+    EXPECT_EQ(dq->kind, 2u);
+    std::vector<std::vector<double>> back(cols.size(), std::vector<double>(rows));
+    std::vector<std::span<double>> out(back.begin(), back.end());
+    rl::db::decodeChunkGroup(blobs, out);
+    for (std::size_t c = 0; c < cols.size(); ++c)
+      for (std::size_t r = 0; r < rows; ++r) ASSERT_TRUE(sameBits(back[c][r], cols[c][r])) << c << "," << r;
+    // Another seed does not hold: the values are stored.
+    auto wrong = rules;
+    wrong[0].seed = 78;
+    const auto other = rl::db::encodeChunkGroup(in, true, wrong, first);
+    if (noise > 0) {
+      EXPECT_FALSE(rl::db::chunkRelation(other[0].data(), other[0].size()));
+    }
+  }
 }
 
 // A real run (noisy sensing, the pseudo-differentiator): its declared rules are
@@ -394,6 +471,15 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
     });
   };
   EXPECT_EQ(countOf(dq1, 31), 2) << "dq1 as the rule in both chunks";
+  EXPECT_EQ(countOf(q1, 45), 1) << "q1 as the sensor's rule in the first chunk";
+  const long long q1Later = db.read([&](sqlite3* h) {
+    rl::db::Stmt st(h, "SELECT length(data) FROM series WHERE run_id=? AND channel=? AND first_row=8192");
+    st.bind(1, m.id).bind(2, static_cast<long long>(q1));
+    st.step();
+    return st.i64(0);
+  });
+  EXPECT_GT(q1Later, 45) << "with the generator's state";
+  EXPECT_LT(q1Later, 4000);
   EXPECT_EQ(countOf(t, 23), 2) << "t as the rule in both chunks";
   const auto all = db.loadSeries(m.id);
   ASSERT_EQ(all->published(), rows);

@@ -24,6 +24,7 @@
 #include <sqlite3.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
@@ -51,17 +52,25 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
 //
 // `rules` (one per channel, or none): how the run computes a channel
 // (lab::Derivation) — t = k·Ts (kind 3: the chunk's first row `firstRow` and the step, 23 bytes), a velocity
-// estimate filtered from a channel stored as values (kind 2: α, β and the chunk's first value, 31 bytes) —
-// kept as that rule where it holds on every row of the range, bit for bit.
+// estimate filtered from the measured position (kind 2: α, β and the chunk's first value, 31 bytes), the
+// measured position from the true one and the sensor's seeded noise (kind 4: 45 bytes and, after the
+// first chunk, the generator's state, about 2.7 KB) — kept as that rule where decoding it gives every
+// row of the range back bit for bit. A rule may refer to a rule (the velocity estimate to the measured
+// position); copies and differences refer to channels stored as values or as rules.
 std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best = true,
                                           std::span<const lab::Derivation> rules = {}, std::size_t firstRow = 0);
 // The relation a blob holds, if it is one: kind 0 copy of `a`, 1 the difference a − b,
-// 2 c[0] = first, c[k] = alpha·c[k−1] + beta·(a[k] − a[k−1]), 3 c[k] = (row0 + k)·alpha.
+// 2 c[0] = first, c[k] = alpha·c[k−1] + beta·(a[k] − a[k−1]), 3 c[k] = (row0 + k)·alpha,
+// 4 a measured position: a[k] + alpha·(2u − 1) quantised to beta, u from the b-th of the `draws`
+// draws of row k of std::mt19937_64(seed) (its state at row0 in `state`, as text; none at row 0).
 struct ChunkRelation {
   unsigned kind = 0;
   std::size_t a = 0, b = 0;
   double alpha = 0, beta = 0, first = 0;
   std::size_t row0 = 0;
+  std::uint64_t seed = 0;
+  unsigned draws = 0;
+  std::string state{};
 };
 std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes);
 // Decodes a group written by encodeChunkGroup (all channels of one row range).

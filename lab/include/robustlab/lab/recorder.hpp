@@ -32,10 +32,14 @@ struct Derivation {
     none,
     row_times,  // c[k] = k · a (the run's time t = k·Ts)
     filtered_difference,  // c[k] = a · c[k−1] + b · (of[k] − of[k−1]) (the velocity estimate from q)
+    sensor,  // c[k] = of[k] + a·(2u − 1), quantised to b: the measured q from the true one (sim::Sensor)
   };
   Kind kind = Kind::none;
-  int of = -1;  // filtered_difference: the channel differenced
+  int of = -1;  // filtered_difference: the channel differenced; sensor: the true position
   double a = 0, b = 0;
+  // sensor: u is the 53-bit uniform of draw `lane` of the `draws` a row of std::mt19937_64(seed).
+  std::uint64_t seed = 0;
+  int draws = 0, lane = 0;
 };
 
 struct Channel {
