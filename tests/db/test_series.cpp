@@ -437,7 +437,7 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   opt.controller = "smc";
   rl::lab::Run run(rl::lab::buildExperiment(lib.get("ch2-cool-tracking"), opt));
   const auto& rec = run.recorder();
-  const int dq1 = rec.channelIndex("dq1"), q1 = rec.channelIndex("q1"), t = rec.channelIndex("t");
+  const int dq1 = rec.channelIndex("dq1"), q1 = rec.channelIndex("q1"), t = rec.channelIndex("t"), e1 = rec.channelIndex("e1");
   ASSERT_GE(dq1, 0);
   ASSERT_EQ(rec.channels()[static_cast<std::size_t>(dq1)].derivation.kind, rl::lab::Derivation::Kind::filtered_difference);
   ASSERT_EQ(rec.channels()[static_cast<std::size_t>(dq1)].derivation.of, q1);
@@ -487,6 +487,7 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
     for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
   for (const std::vector<std::size_t>& pick :
        {std::vector<std::size_t>{static_cast<std::size_t>(dq1)}, std::vector<std::size_t>{static_cast<std::size_t>(t)},
+        std::vector<std::size_t>{static_cast<std::size_t>(e1)},  // e1 = q1 − qd1, q1 the sensor's rule
         std::vector<std::size_t>{static_cast<std::size_t>(t), static_cast<std::size_t>(dq1), static_cast<std::size_t>(q1)}}) {
     const auto page = db.loadRows(m.id, 8000, 1500, pick);
     ASSERT_EQ(page->published(), 1500u);
