@@ -106,7 +106,23 @@ double rowTime(std::uint64_t row, double step) { return static_cast<double>(row)
 // The measured position as sim::Sensor::measure makes it: the true position
 // plus noise·(2u − 1), u the 53-bit uniform of the lane's draw of the row from
 // std::mt19937_64, then quantised.
-void sensorValues(const ChunkRelation& r, std::span<const double> truth, std::span<double> out) {
+// The draws of one row range, kept per thread for the range's other joints:
+// their rules share the generator (same seed, draws a row, first row and state).
+struct RangeDraws {
+  bool valid = false;
+  std::uint64_t seed = 0;
+  unsigned draws = 0;
+  std::size_t row0 = 0, rows = 0;
+  std::string state;
+  std::vector<std::uint64_t> values;  // rows · draws, row by row
+};
+
+const std::vector<std::uint64_t>& drawsOf(const ChunkRelation& r, std::size_t rows) {
+  thread_local RangeDraws cache;
+  if (cache.valid && cache.seed == r.seed && cache.draws == r.draws && cache.row0 == r.row0 && cache.rows == rows &&
+      cache.state == r.state)
+    return cache.values;
+  cache.valid = false;
   std::mt19937_64 g;
   if (r.state.empty()) {
     g.seed(r.seed);
@@ -116,14 +132,20 @@ void sensorValues(const ChunkRelation& r, std::span<const double> truth, std::sp
     in >> g;
     if (!in) throw DbError("series chunk: a damaged generator state");
   }
-  for (std::size_t i = 0; i < out.size(); ++i) {
+  cache.values.resize(rows * r.draws);
+  for (auto& v : cache.values) v = g();
+  cache.seed = r.seed, cache.draws = r.draws, cache.row0 = r.row0, cache.rows = rows, cache.state = r.state;
+  cache.valid = true;
+  return cache.values;
+}
+
+void sensorValues(const ChunkRelation& r, std::span<const double> truth, std::span<double> out) {
+  const std::size_t n = out.size();
+  const std::vector<std::uint64_t>* draws = r.alpha > 0 ? &drawsOf(r, n) : nullptr;
+  for (std::size_t i = 0; i < n; ++i) {
     double x = truth[i];
-    if (r.alpha > 0) {
-      std::uint64_t v = 0;
-      for (unsigned l = 0; l < r.draws; ++l) {
-        const std::uint64_t w = g();
-        if (l == r.b) v = w;
-      }
+    if (draws) {
+      const std::uint64_t v = (*draws)[i * r.draws + r.b];
       const double u = static_cast<double>(v >> 11) * 0x1.0p-53;
       x += r.alpha * (2 * u - 1);
     }
