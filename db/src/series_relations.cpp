@@ -154,12 +154,6 @@ void sensorValues(const ChunkRelation& r, std::span<const double> truth, std::sp
   }
 }
 
-// The referents a relation needs (none for row times).
-std::vector<std::size_t> referentsOf(const ChunkRelation& r) {
-  if (r.kind == 3) return {};
-  if (r.kind == 1) return {r.a, r.b};
-  return {r.a};
-}
 
 }  // namespace
 
@@ -185,7 +179,11 @@ void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<
   }
 }
 
-std::vector<std::size_t> relationReferents(const ChunkRelation& r) { return referentsOf(r); }
+std::vector<std::size_t> relationReferents(const ChunkRelation& r) {
+  if (r.kind == 3) return {};
+  if (r.kind == 1) return {r.a, r.b};
+  return {r.a};
+}
 }  // namespace series_format
 
 std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best,
@@ -340,7 +338,7 @@ void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::sp
     for (std::size_t c = 0; c < nc; ++c) {
       if (done[c]) continue;
       const auto& r = *rel[c];
-      const auto refs = referentsOf(r);
+      const auto refs = relationReferents(r);
       bool ready = true;
       for (std::size_t k : refs) {
         if (k >= nc) throw DbError("series chunk: a relation to a channel the group does not have");

@@ -124,6 +124,31 @@ std::vector<rl::lab::Channel> channels() {
   return {{"t", "s", "time", -1, ""}, {"q1", "rad", "q", 0, ""}, {"tau1", "N·m", "tau", 0, ""}};
 }
 
+// The run record's channel list, as labd stores it.
+nlohmann::json channelsJson(const std::vector<rl::lab::Channel>& channels) {
+  nlohmann::json ch = nlohmann::json::array();
+  for (const auto& c : channels)
+    ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
+  return ch;
+}
+
+// Every stored channel of the run, read whole and as rows [first, first + count) of
+// each pick of channels, equals what was recorded, bit for bit.
+void expectReadsBack(Database& db, long long id, const rl::lab::Recorder& rec, std::size_t first, std::size_t count,
+                     const std::vector<std::vector<std::size_t>>& picks) {
+  const auto all = db.loadSeries(id);
+  ASSERT_EQ(all->published(), rec.published());
+  for (std::size_t r = 0; r < rec.published(); ++r)
+    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
+  for (const auto& pick : picks) {
+    const auto page = db.loadRows(id, first, count, pick);
+    ASSERT_EQ(page->published(), count);
+    for (std::size_t i = 0; i < count; ++i)
+      for (std::size_t k = 0; k < pick.size(); ++k)
+        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(first + i, pick[k]))) << pick[k] << " row " << first + i;
+  }
+}
+
 rl::db::RunRecord meta() {
   rl::db::RunRecord m;
   m.scenario = "synthetic";
@@ -131,9 +156,7 @@ rl::db::RunRecord meta() {
   m.duration = 10;
   m.Ts = 0.0005;
   m.createdAt = rl::db::isoNow();
-  nlohmann::json ch = nlohmann::json::array();
-  for (const auto& c : channels()) ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
-  m.channels = ch;
+  m.channels = channelsJson(channels());
   return m;
 }
 
@@ -260,9 +283,7 @@ TEST(SeriesStore, RelationsReadBackAloneAndWithTheirReferents) {
   const std::size_t rows = 20001;  // three chunks, the last partial
   rl::lab::Recorder rec(relatedChannels(), rows);
   auto m = meta();
-  nlohmann::json ch = nlohmann::json::array();
-  for (const auto& c : relatedChannels()) ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
-  m.channels = ch;
+  m.channels = channelsJson(relatedChannels());
   m.id = db.createRun(m);
   std::size_t flushed = 0;
   for (std::size_t upTo : {3000u, 9000u}) {  // incremental flushes: partial chunks with relations, rewritten
@@ -282,19 +303,9 @@ TEST(SeriesStore, RelationsReadBackAloneAndWithTheirReferents) {
     return s.i64(0);
   });
   EXPECT_GE(relations, 3 * 3) << "e, z1 and q_true in each of the three chunks";
-  const auto all = db.loadSeries(m.id);
-  ASSERT_EQ(all->published(), rows);
-  for (std::size_t r = 0; r < rows; ++r)
-    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
-  // Alone (referents not asked for), across a chunk boundary; and with one referent of two.
-  for (const std::vector<std::size_t>& pick : {std::vector<std::size_t>{3}, std::vector<std::size_t>{4},
-                                               std::vector<std::size_t>{5, 0}, std::vector<std::size_t>{2, 3}}) {
-    const auto page = db.loadRows(m.id, 8000, 500, pick);
-    ASSERT_EQ(page->published(), 500u);
-    for (std::size_t i = 0; i < 500; ++i)
-      for (std::size_t k = 0; k < pick.size(); ++k)
-        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(8000 + i, pick[k]))) << pick[k] << " row " << 8000 + i;
-  }
+  ASSERT_EQ(rec.published(), rows);
+  // Whole; alone (referents not asked for), across a chunk boundary; and with one referent of two.
+  expectReadsBack(db, m.id, rec, 8000, 500, {{3}, {4}, {5, 0}, {2, 3}});
 }
 
 // Rules the run declares for a channel (lab::Derivation): t = k·Ts and the
@@ -444,10 +455,7 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   TempDir dir;
   Database db(dir.path / "rules.db");
   auto m = meta();
-  nlohmann::json ch = nlohmann::json::array();
-  for (const auto& c : rec.channels())
-    ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
-  m.channels = ch;
+  m.channels = channelsJson(rec.channels());
   m.id = db.createRun(m);
   std::size_t flushed = 0;
   while (run.status() == rl::lab::RunStatus::running) {
@@ -481,20 +489,9 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   EXPECT_GT(q1Later, 45) << "with the generator's state";
   EXPECT_LT(q1Later, 4000);
   EXPECT_EQ(countOf(t, 23), 2) << "t as the rule in both chunks";
-  const auto all = db.loadSeries(m.id);
-  ASSERT_EQ(all->published(), rows);
-  for (std::size_t r = 0; r < rows; ++r)
-    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
-  for (const std::vector<std::size_t>& pick :
-       {std::vector<std::size_t>{static_cast<std::size_t>(dq1)}, std::vector<std::size_t>{static_cast<std::size_t>(t)},
-        std::vector<std::size_t>{static_cast<std::size_t>(e1)},  // e1 = q1 − qd1, q1 the sensor's rule
-        std::vector<std::size_t>{static_cast<std::size_t>(t), static_cast<std::size_t>(dq1), static_cast<std::size_t>(q1)}}) {
-    const auto page = db.loadRows(m.id, 8000, 1500, pick);
-    ASSERT_EQ(page->published(), 1500u);
-    for (std::size_t i = 0; i < 1500; ++i)
-      for (std::size_t k = 0; k < pick.size(); ++k)
-        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(8000 + i, pick[k]))) << pick[k] << " row " << 8000 + i;
-  }
+  const auto ch = [](int c) { return static_cast<std::size_t>(c); };
+  // e1 = q1 − qd1 with q1 the sensor's rule; dq1 filtered from q1.
+  expectReadsBack(db, m.id, rec, 8000, 1500, {{ch(dq1)}, {ch(t)}, {ch(e1)}, {ch(t), ch(dq1), ch(q1)}});
 }
 
 // Databases from before compression hold raw float64 chunks: the named
