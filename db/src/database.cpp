@@ -238,8 +238,11 @@ void Database::storeRun(const RunRecord& r, const lab::Recorder& rec, std::size_
       ++joint;
     }
   }
-  // The chunks from the one holding `from` (earlier ones were flushed and are final).
-  writeSeries(writer_, r.id, rec, std::min(from, rows), rows);
+  // The chunks from the one holding `from` (earlier ones were flushed and are final). A partial last
+  // chunk that the flushes already wrote up to the end was written quickly: it is written again to stay.
+  from = std::min(from, rows);
+  if (from == rows && rows % kSeriesChunkRows != 0) from = rows - 1;
+  writeSeries(writer_, r.id, rec, from, rows);
   {
     // Chunks past the end (none, unless a flush wrote rows the store does not keep).
     Stmt s(writer_, "DELETE FROM series WHERE run_id=? AND first_row >= ?");

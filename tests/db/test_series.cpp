@@ -7,6 +7,8 @@
 #include "robustlab/lab/run.hpp"
 #include "robustlab/lab/scenario.hpp"
 
+#include "series_support.hpp"
+
 #include <gtest/gtest.h>
 #include <zstd.h>
 
@@ -20,19 +22,11 @@
 
 namespace {
 
-namespace fs = std::filesystem;
 using rl::db::Database;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "rl-series-XXXXXX").string();
-    path = mkdtemp(tmpl.data());
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-bool sameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+using rl::test::channelsJson;
+using rl::test::expectReadsBack;
+using rl::test::sameBits;
+using rl::test::TempDir;
 
 void expectRoundTrip(const std::vector<double>& v, const char* what) {
   const std::string blob = rl::db::encodeChunk(v);
@@ -124,31 +118,6 @@ std::vector<rl::lab::Channel> channels() {
   return {{"t", "s", "time", -1, ""}, {"q1", "rad", "q", 0, ""}, {"tau1", "N·m", "tau", 0, ""}};
 }
 
-// The run record's channel list, as labd stores it.
-nlohmann::json channelsJson(const std::vector<rl::lab::Channel>& channels) {
-  nlohmann::json ch = nlohmann::json::array();
-  for (const auto& c : channels)
-    ch.push_back({{"name", c.name}, {"unit", c.unit}, {"group", c.group}, {"joint", c.joint}, {"description", ""}});
-  return ch;
-}
-
-// Every stored channel of the run, read whole and as rows [first, first + count) of
-// each pick of channels, equals what was recorded, bit for bit.
-void expectReadsBack(Database& db, long long id, const rl::lab::Recorder& rec, std::size_t first, std::size_t count,
-                     const std::vector<std::vector<std::size_t>>& picks) {
-  const auto all = db.loadSeries(id);
-  ASSERT_EQ(all->published(), rec.published());
-  for (std::size_t r = 0; r < rec.published(); ++r)
-    for (std::size_t c = 0; c < rec.channelCount(); ++c) ASSERT_TRUE(sameBits(all->at(r, c), rec.at(r, c))) << r << "," << c;
-  for (const auto& pick : picks) {
-    const auto page = db.loadRows(id, first, count, pick);
-    ASSERT_EQ(page->published(), count);
-    for (std::size_t i = 0; i < count; ++i)
-      for (std::size_t k = 0; k < pick.size(); ++k)
-        ASSERT_TRUE(sameBits(page->at(i, k), rec.at(first + i, pick[k]))) << pick[k] << " row " << first + i;
-  }
-}
-
 rl::db::RunRecord meta() {
   rl::db::RunRecord m;
   m.scenario = "synthetic";
@@ -212,6 +181,47 @@ TEST(SeriesStore, IncrementalFlushesEndWithTheSameSamplesAsOneStore) {
   ASSERT_EQ(page->published(), 500u);
   ASSERT_EQ(page->channelCount(), 1u);
   for (std::size_t i = 0; i < 500; ++i) ASSERT_TRUE(sameBits(page->at(i, 0), rec.at(8000 + i, 2)));
+}
+
+// A run flushed up to its very last row before it is stored (the writer's last flush came after the
+// run's end): its partial last chunk, written quickly by the flush, is written again to stay — the same
+// bytes as a run stored at once (it stayed quick before).
+TEST(SeriesStore, ARunFlushedToItsLastRowStoresItsLastChunkToStay) {
+  TempDir dir;
+  Database db(dir.path / "s.db");
+  const std::size_t rows = 12001;
+  rl::lab::Recorder rec(channels(), rows);
+  fill(rec, rows);
+  auto m = meta();
+  const long long flushedRun = db.createRun(m), storedRun = db.createRun(m);
+  m.id = flushedRun;
+  db.flushRun(m, rec, 0, rows);
+  auto fin = m;
+  fin.status = "completed";
+  fin.rows = static_cast<long long>(rows);
+  db.storeRun(fin, rec, rows, rows);
+  fin.id = storedRun;
+  db.storeRun(fin, rec, rows, 0);
+  const auto lastChunks = [&](long long id) {
+    return db.read([&](sqlite3* h) {
+      std::vector<std::string> blobs;
+      rl::db::Stmt s(h, "SELECT data FROM series WHERE run_id=? AND first_row=8192 ORDER BY channel");
+      s.bind(1, id);
+      while (s.step()) {
+        std::size_t n = 0;
+        const auto* b = static_cast<const char*>(s.blob(0, &n));
+        blobs.emplace_back(b, n);
+      }
+      return blobs;
+    });
+  };
+  const auto flushed = lastChunks(flushedRun), stored = lastChunks(storedRun);
+  ASSERT_EQ(flushed.size(), 3u);
+  ASSERT_EQ(stored.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_TRUE(flushed[c] == stored[c]) << "channel " << c << ": " << flushed[c].size() << " bytes, stored at once "
+                                         << stored[c].size();
+  expectReadsBack(db, flushedRun, rec, 8000, 1000, {{1}, {2}});
 }
 
 // Channels that repeat others exactly (q_true = q without noise, z1 = e,
