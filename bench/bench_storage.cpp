@@ -5,26 +5,67 @@
 // bytes per value, the ratio to raw float64, and encode / decode speed
 // against a plain copy (what reading raw chunks cost before).
 //
-//   build/bin/bench_storage [--scenarios DIR]
+// --reads: each preset is also stored in a database (as labd stores a run) and
+// read back through it: the whole run, and each channel alone (2,000 rows from
+// the middle, a range query); prints the times after the table.
+//
+//   build/bin/bench_storage [--scenarios DIR] [--channels] [--reads]
+#include "robustlab/db/database.hpp"
 #include "robustlab/db/series.hpp"
 #include "robustlab/lab/run.hpp"
 #include "robustlab/lab/scenario.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <unistd.h>
 #include <string>
 #include <vector>
+
+namespace {
+// The most chunks of one row range that reading one channel decodes: itself and what it refers to, transitively.
+std::size_t widestRead(const std::vector<std::string>& blobs) {
+  const std::size_t nc = blobs.size();
+  std::vector<std::vector<std::size_t>> refs(nc);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (const auto r = rl::db::chunkRelation(blobs[c].data(), blobs[c].size())) {
+      if (r->kind == 5) refs[c] = r->refs;
+      else if (r->kind == 1) refs[c] = {r->a, r->b};
+      else if (r->kind != 3) refs[c] = {r->a};
+    }
+  std::size_t widest = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::vector<char> seen(nc, 0);
+    std::vector<std::size_t> stack = {c};
+    std::size_t count = 0;
+    while (!stack.empty()) {
+      const std::size_t k = stack.back();
+      stack.pop_back();
+      if (k >= nc || seen[k]) continue;
+      seen[k] = 1;
+      ++count;
+      for (std::size_t r : refs[k]) stack.push_back(r);
+    }
+    widest = std::max(widest, count);
+  }
+  return widest;
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
   std::string dir;
   bool perChannel = false;  // --channels: each channel's bytes a value, after the preset's row
+  bool reads = false;       // --reads: reads through the database
+  std::vector<std::string> readLines;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--scenarios" && i + 1 < argc) dir = argv[++i];
     else if (a == "--channels") perChannel = true;
+    else if (a == "--reads") reads = true;
   }
   const rl::lab::ScenarioLibrary lib(dir.empty() ? rl::lab::defaultScenarioDir() : std::filesystem::path(dir));
   std::printf("| preset | controller | rows × channels | raw MB | stored MB | B/value | ratio | encode MB/s | decode MB/s | copy MB/s |\n");
@@ -43,6 +84,7 @@ int main(int argc, char** argv) {
     std::size_t bytes = 0;
     double encodeS = 0, decodeS = 0, copyS = 0;
     std::vector<std::size_t> channelBytes(nc, 0);
+    std::size_t widest = 1;  // the most chunks of a row range a read of one channel decodes
     std::vector<rl::lab::Derivation> rules;
     for (const auto& ch : rec.channels()) rules.push_back(ch.derivation);
     // As labd stores a run: per row range, every channel's chunk encoded together
@@ -58,6 +100,7 @@ int main(int argc, char** argv) {
       }
       auto t0 = Clock::now();
       const auto blobs = rl::db::encodeChunkGroup(in, true, rules, a);
+      if (a == 0) widest = widestRead(blobs);
       auto t1 = Clock::now();
       rl::db::decodeChunkGroup(blobs, out);
       auto t2 = Clock::now();
@@ -92,6 +135,45 @@ int main(int argc, char** argv) {
       }
       std::printf("%s\n", line.c_str());
     }
+    if (reads) {
+      char tmpl[] = "/tmp/rl-bench-storage-XXXXXX";
+      const std::filesystem::path dirPath = mkdtemp(tmpl);
+      {
+        rl::db::Database db(dirPath / "runs.db");
+        rl::db::RunRecord m;
+        m.scenario = s.id;
+        m.controller = opt.controller;
+        m.createdAt = rl::db::isoNow();
+        m.channels = nlohmann::json::array();
+        for (const auto& ch : rec.channels())
+          m.channels.push_back({{"name", ch.name}, {"unit", ch.unit}, {"group", ch.group}, {"joint", ch.joint}, {"description", ""}});
+        m.id = db.createRun(m);
+        m.status = "completed";
+        m.rows = static_cast<long long>(rows);
+        db.storeRun(m, rec, rows);
+        auto t0 = Clock::now();
+        const auto all = db.loadSeries(m.id);
+        const double allMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        const std::size_t count = std::min<std::size_t>(2000, rows), first = (rows - count) / 2;
+        std::vector<double> ms;
+        for (std::size_t c = 0; c < nc; ++c) {
+          t0 = Clock::now();
+          const auto page = db.loadRows(m.id, first, count, {c});
+          ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          if (!page || page->published() != count) {
+            std::fprintf(stderr, "%s: channel %zu did not read back\n", s.id.c_str(), c);
+            return 1;
+          }
+        }
+        std::sort(ms.begin(), ms.end());
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "| %s | %.1f | %.0f | %.2f | %.2f | %zu |", s.id.c_str(), allMs,
+                      raw / 1e6 / (allMs / 1e3), ms[ms.size() / 2], ms.back(), widest);
+        readLines.push_back(buf);
+        if (!all || all->published() != rows) return 1;
+      }
+      std::filesystem::remove_all(dirPath);
+    }
     totalValues += values;
     totalBytes += static_cast<double>(bytes);
     sumBpv += bpv;
@@ -99,5 +181,10 @@ int main(int argc, char** argv) {
   }
   std::printf("\nmean over the %d presets: %.2f B/value; over all their values: %.2f B/value (raw: 8)\n", presets,
               sumBpv / presets, totalBytes / totalValues);
+  if (reads) {
+    std::printf("\n| preset | whole run read, ms | MB/s of float64 | one channel's 2,000 rows, median ms | slowest channel, ms | most chunks one channel reads |\n");
+    std::printf("|---|---|---|---|---|---|\n");
+    for (const auto& l : readLines) std::printf("%s\n", l.c_str());
+  }
   return 0;
 }

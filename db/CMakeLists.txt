@@ -3,7 +3,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 # One file per store: runs and their series (database.cpp), the schema
 # (migrations.cpp), the SQLite helpers (sqlite.cpp), compressed series (series_codec.cpp: values, zstd; series_relations.cpp: relations
-# and declared rules; series.cpp: reads and writes);
+# and declared rules; series_regression.cpp: linear predictions from other channels; series.cpp: reads and writes);
 # each feature adds its own: accounts (users, classes), sessions and tokens,
 # credentials (libsodium), audit, bookings.
 add_library(robustlab_db
@@ -12,6 +12,7 @@ add_library(robustlab_db
   src/series.cpp
   src/series_codec.cpp
   src/series_relations.cpp
+  src/series_regression.cpp
   src/instance_lock.cpp
   src/database.cpp
   src/credentials.cpp
@@ -25,7 +26,7 @@ add_library(robustlab_db
 )
 add_library(robustlab::db ALIAS robustlab_db)
 target_include_directories(robustlab_db PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PkgConfig::SQLITE3 PRIVATE PkgConfig::ZSTD PkgConfig::SODIUM robustlab_warnings)
-# The series rules (a filtered difference, row times) are recomputed on read:
+target_link_libraries(robustlab_db PUBLIC robustlab_lab nlohmann_json::nlohmann_json PkgConfig::SQLITE3 PRIVATE PkgConfig::ZSTD PkgConfig::SODIUM Eigen3::Eigen robustlab_warnings)
+# The series rules (a filtered difference, row times) and predictions are recomputed on read:
 # plain IEEE multiplies and adds, never fused, so every build reads them alike.
-set_source_files_properties(src/series_relations.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(src/series_relations.cpp src/series_regression.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

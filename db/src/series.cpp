@@ -81,9 +81,9 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     const auto refs = series_format::relationReferents(r);
     for (std::size_t k : refs)
       if (k >= layout.size()) throw DbError(run + "series chunk: a relation to a channel the run does not have");
-    const std::span<const double> a = refs.empty() ? std::span<const double>() : value(refs[0], depth + 1);
-    const std::span<const double> b = r.kind == 1 ? value(refs[1], depth + 1) : std::span<const double>();
-    applyRelation(r, a, b, out);
+    std::vector<std::span<const double>> in;
+    for (std::size_t k : refs) in.push_back(value(k, depth + 1));
+    applyRelation(r, in, out);
   };
   value = [&](std::size_t channel, std::size_t depth) -> std::span<const double> {
     if (depth > layout.size()) throw DbError(run + "series chunk: relations that refer to each other");

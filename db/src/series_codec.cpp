@@ -116,8 +116,10 @@ std::pair<unsigned, unsigned> likelyOrders(const std::vector<std::uint64_t>& u) 
 void shuffle(const std::vector<std::uint64_t>& w, std::string& out) {
   const std::size_t n = w.size();
   out.resize(n * 8);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t b = 0; b < 8; ++b) out[b * n + i] = static_cast<char>((w[i] >> (8 * b)) & 0xff);
+  for (std::size_t b = 0; b < 8; ++b) {
+    auto* plane = reinterpret_cast<unsigned char*>(out.data()) + b * n;
+    for (std::size_t i = 0; i < n; ++i) plane[i] = static_cast<unsigned char>(w[i] >> (8 * b));
+  }
 }
 
 void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t>& w) {
@@ -127,6 +129,44 @@ void unshuffle(const unsigned char* in, std::size_t n, std::vector<std::uint64_t
 }
 
 }  // namespace
+
+namespace series_format {
+std::uint64_t valueBits(std::span<const double> values) {
+  std::vector<std::uint64_t> u(values.size());
+  if (!u.empty()) std::memcpy(u.data(), values.data(), u.size() * 8);
+  std::uint64_t best = ~0ULL;
+  for (unsigned p = 0; p <= kMaxOrder; ++p) {
+    if (p) differenceInPlace(u);
+    best = std::min(best, significantBits(u));
+  }
+  return best;
+}
+
+std::string encodeResiduals(const std::vector<std::uint64_t>& residuals, std::uint64_t* bits) {
+  // The order of difference whose zigzag-coded residuals have the fewest significant bits (a smooth
+  // prediction error takes a difference or two), then one compression.
+  std::vector<std::uint64_t> w = residuals, best = residuals;
+  std::uint64_t bestBits = significantBits(w);
+  unsigned order = 0;
+  for (unsigned p = 1; p <= kMaxOrder; ++p) {
+    differenceInPlace(w);
+    const auto b = significantBits(w);
+    if (b < bestBits) bestBits = b, order = p, best = w;
+  }
+  if (bits) *bits = bestBits;
+  for (auto& x : best) x = zigzag(x);
+  std::string shuffled;
+  shuffle(best, shuffled);
+  std::string out(2 + ZSTD_compressBound(shuffled.size()), '\0');
+  out[0] = static_cast<char>(kFormat);
+  out[1] = static_cast<char>(zigzag0 + order);
+  const std::size_t size =
+      ZSTD_compressCCtx(contexts().c, out.data() + 2, out.size() - 2, shuffled.data(), shuffled.size(), kLevel);
+  if (ZSTD_isError(size)) return {};
+  out.resize(2 + size);
+  return out;
+}
+}  // namespace series_format
 
 std::string encodeChunk(std::span<const double> values, bool bestOf) {
   const std::size_t n = values.size();

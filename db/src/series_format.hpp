@@ -4,7 +4,9 @@
 #include "robustlab/db/series.hpp"
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace rl::db::series_format {
@@ -16,9 +18,28 @@ constexpr unsigned char kFormat = 1;
 // 32: a relation to other channels of the same rows, or a declared rule (series_relations.cpp).
 enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, zigzag0 = 16, relation = 32, stored = 255 };
 
-// The values of a relation from its referents' values (b used by kind 1 only, a by kinds 0–2).
-void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<const double> b, std::span<double> out);
-// The channels a relation refers to: {a, b} for a difference, none for row times, else {a}.
+// The values of a relation from its referents' values, in the order relationReferents lists them.
+void applyRelation(const ChunkRelation& r, std::span<const std::span<const double>> refs, std::span<double> out);
+// The channels a relation refers to: {a, b} for a difference, none for row times, the features'
+// channels for a prediction, else {a}.
 std::vector<std::size_t> relationReferents(const ChunkRelation& r);
+
+// The value codec's estimate of a chunk's cost (series_codec.cpp): the significant bits of its
+// best difference's zigzag-coded residuals. And a chunk of 64-bit residuals, their best difference
+// (decodeChunk gives their bit patterns back), empty if zstd fails; `bits`: that difference's estimate.
+std::uint64_t valueBits(std::span<const double> values);
+std::string encodeResiduals(const std::vector<std::uint64_t>& residuals, std::uint64_t* bits = nullptr);
+
+// Kind 5 (series_regression.cpp): the blob of a prediction, and the values it gives.
+std::string predictionBlob(const ChunkRelation& r);
+void predictionValues(const ChunkRelation& r, std::span<const std::span<const double>> refs, std::span<double> out);
+// Parses the bytes after a kind-5 relation's first 7; throws DbError when damaged.
+void parsePrediction(const unsigned char* p, std::size_t bytes, ChunkRelation& r);
+// Step 3 of encodeChunkGroup: of the channels to be stored as values (`values[c]`, out[c] still
+// empty), those whose prediction from the others (and their own earlier rows) takes fewer bytes are
+// stored as that prediction in out[c]; `refs[c]` lists what channel c's blob refers to (updated, so
+// that no channel needs itself to be decoded, through others).
+void predictChannels(const std::vector<std::span<const double>>& columns, std::vector<std::string>& out,
+                     const std::vector<char>& values, std::vector<std::vector<std::size_t>>& refs);
 
 }  // namespace rl::db::series_format

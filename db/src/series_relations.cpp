@@ -159,7 +159,11 @@ void sensorValues(const ChunkRelation& r, std::span<const double> truth, std::sp
 
 namespace series_format {
 // The values of a relation from its referents' values (b used by kind 1 only, a by kinds 0–2 and 4).
-void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<const double> b, std::span<double> out) {
+void applyRelation(const ChunkRelation& r, std::span<const std::span<const double>> refs, std::span<double> out) {
+  if (r.kind == 5) return predictionValues(r, refs, out);
+  if (refs.size() != relationReferents(r).size()) throw DbError("series chunk: a relation without its referents");
+  const std::span<const double> a = refs.empty() ? std::span<const double>() : refs[0];
+  const std::span<const double> b = r.kind == 1 ? refs[1] : std::span<const double>();
   if ((r.kind != 3 && a.size() != out.size()) || (r.kind == 1 && b.size() != out.size()))
     throw DbError("series chunk: a relation to a channel of another length");
   const std::size_t n = out.size();
@@ -182,6 +186,7 @@ void applyRelation(const ChunkRelation& r, std::span<const double> a, std::span<
 std::vector<std::size_t> relationReferents(const ChunkRelation& r) {
   if (r.kind == 3) return {};
   if (r.kind == 1) return {r.a, r.b};
+  if (r.kind == 5) return r.refs;
   return {r.a};
 }
 }  // namespace series_format
@@ -233,7 +238,8 @@ std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const doub
     if (blob.empty()) continue;
     const auto back = chunkRelation(blob.data(), blob.size());
     std::vector<double> v(col.size());
-    applyRelation(*back, x, {}, v);
+    const std::span<const double> xs[1] = {x};
+    applyRelation(*back, std::span<const std::span<const double>>(xs, r.kind == 3 ? 0 : 1), v);
     if (!holds(col, [&](std::size_t i) { return v[i]; })) continue;
     out[c] = std::move(blob);
     ruled[c] = 1;
@@ -275,11 +281,19 @@ std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const doub
           }
         }
     }
-    if (!done) {
-      out[c] = encodeChunk(col, best);
-      referable.push_back(c);
-    }
+    if (!done) referable.push_back(c);  // stored as values (encoded below) or as a prediction
   }
+  // 3. Channels a linear prediction from the others stores in fewer bytes than their values
+  //    (series_regression.cpp), for chunks that stay; the rest as values.
+  std::vector<char> values(nc, 0);
+  std::vector<std::vector<std::size_t>> refs(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (out[c].empty()) values[c] = 1;
+    else if (const auto r = chunkRelation(out[c].data(), out[c].size())) refs[c] = relationReferents(*r);
+  }
+  if (best) predictChannels(columns, out, values, refs);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (out[c].empty()) out[c] = encodeChunk(columns[c], best);
   return out;
 }
 
@@ -287,7 +301,12 @@ std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes) 
   const auto* p = static_cast<const unsigned char*>(blob);
   if (bytes < kRelationBytes || p[0] != kFormat || p[1] != relation) return std::nullopt;
   const unsigned kind = p[2];
-  if (kind > 4) throw DbError("series chunk: unknown relation");
+  if (kind > 5) throw DbError("series chunk: unknown relation");
+  if (kind == 5) {
+    ChunkRelation r{5};
+    parsePrediction(p + kRelationBytes, bytes - kRelationBytes, r);
+    return r;
+  }
   const std::size_t expected = kind == 2 ? kFilteredBytes : kind == 3 ? kRowTimesBytes : kind == 4 ? kSensorBytes : kRelationBytes;
   if (kind == 4 ? bytes < expected : bytes != expected) throw DbError("series chunk: a relation of the wrong size");
   ChunkRelation r{kind, static_cast<std::size_t>(p[3] | (p[4] << 8)), static_cast<std::size_t>(p[5] | (p[6] << 8))};
@@ -345,8 +364,9 @@ void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::sp
         ready = ready && done[k];
       }
       if (!ready) continue;
-      applyRelation(r, refs.empty() ? std::span<const double>() : out[refs[0]], r.kind == 1 ? out[refs[1]] : std::span<const double>(),
-                    out[c]);
+      std::vector<std::span<const double>> in;
+      for (std::size_t k : refs) in.emplace_back(out[k]);
+      applyRelation(r, in, out[c]);
       done[c] = 1;
       progress = true;
     }

@@ -57,12 +57,17 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out);
 // first chunk, the generator's state, about 2.7 KB) — kept as that rule where decoding it gives every
 // row of the range back bit for bit. A rule may refer to a rule (the velocity estimate to the measured
 // position); copies and differences refer to channels stored as values or as rules.
+// Then, for a chunk that stays (`best`), a channel left to be stored as values is stored as a linear
+// prediction from other channels of the range and its own earlier rows, with the residuals (kind 5),
+// where that is smaller and decodes to every row; no channel's references lead back to it.
 std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best = true,
                                           std::span<const lab::Derivation> rules = {}, std::size_t firstRow = 0);
 // The relation a blob holds, if it is one: kind 0 copy of `a`, 1 the difference a − b,
 // 2 c[0] = first, c[k] = alpha·c[k−1] + beta·(a[k] − a[k−1]), 3 c[k] = (row0 + k)·alpha,
 // 4 a measured position: a[k] + alpha·(2u − 1) quantised to beta, u from the b-th of the `draws`
-// draws of row k of std::mt19937_64(seed) (its state at row0 in `state`, as text; none at row 0).
+// draws of row k of std::mt19937_64(seed) (its state at row0 in `state`, as text; none at row 0),
+// 5 a linear prediction from other channels of the same rows and its own earlier rows, with the
+// residuals (below).
 struct ChunkRelation {
   unsigned kind = 0;
   std::size_t a = 0, b = 0;
@@ -71,6 +76,21 @@ struct ChunkRelation {
   std::uint64_t seed = 0;
   unsigned draws = 0;
   std::string state{};
+  // Kind 5, a linear prediction: c[0] from the residuals alone; for k ≥ 1,
+  // c[k] = c[k−1] + (β₀ + β₁·τ + Σ β_f·x_f) in float64, τ = k − (the block's first row), x_f a feature of
+  // row k (RegressionFeature), β the block's coefficients (`block` rows a block, from row 1); the bit
+  // pattern of c[k] is that of the prediction plus residual[k] (64-bit, wrapping), the residuals kept
+  // as a value chunk (encodeChunk of their bit patterns).
+  std::vector<std::size_t> refs{};  // the channels the features read
+  struct Feature {
+    unsigned ref = 0;   // index into refs; kSelf: the channel itself (its earlier rows)
+    unsigned kind = 0;  // 0: x[k] − x[k−1]; 1: x[k−1]; 2: x[k−1] − x[k−2] (0 at k = 1)
+  };
+  static constexpr unsigned kSelf = 0xffff;
+  std::vector<Feature> features{};
+  std::size_t block = 0;
+  std::vector<double> coef{};  // per block: β₀, β₁, then one per feature
+  std::string residual{};      // an encodeChunk blob of the residuals' bit patterns
 };
 std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes);
 // Decodes a group written by encodeChunkGroup (all channels of one row range).
