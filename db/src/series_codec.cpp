@@ -7,6 +7,7 @@
 
 #include <zstd.h>
 
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -41,13 +42,6 @@ void differenceInPlace(std::vector<std::uint64_t>& w) {
 void prefixSumInPlace(std::vector<std::uint64_t>& w) {
   std::uint64_t acc = 0;
   for (auto& x : w) x = acc += x;
-}
-
-// The cost estimate of residuals: their significant bits once zigzag-coded.
-std::uint64_t significantBits(const std::vector<std::uint64_t>& w) {
-  std::uint64_t bits = 0;
-  for (auto x : w) bits += static_cast<std::uint64_t>(std::bit_width(zigzag(x)));
-  return bits;
 }
 
 struct Contexts {
@@ -93,23 +87,39 @@ void inverse(std::vector<std::uint64_t>& w, unsigned t) {
   }
 }
 
-// The orders of difference worth a trial compression: the two whose residuals
-// have the fewest significant bits.
-std::pair<unsigned, unsigned> likelyOrders(const std::vector<std::uint64_t>& u) {
-  std::vector<std::uint64_t> w = u;
-  std::uint64_t bestBits = ~0ULL, secondBits = ~0ULL;
-  unsigned best = 1, second = 0;
-  for (unsigned p = 0; p <= kMaxOrder; ++p) {
-    if (p) differenceInPlace(w);
-    const auto bits = significantBits(w);
-    if (bits < bestBits) {
-      second = best, secondBits = bestBits;
-      best = p, bestBits = bits;
-    } else if (bits < secondBits) {
-      second = p, secondBits = bits;
+// The significant bits of the zigzag-coded differences of order 0…kMaxOrder of u, in one pass (w[-1] = 0).
+std::array<std::uint64_t, kMaxOrder + 1> orderBits(const std::vector<std::uint64_t>& u) {
+  std::array<std::uint64_t, kMaxOrder + 1> bits{}, prev{};
+  for (const std::uint64_t x : u) {
+    std::uint64_t d = x;
+    for (unsigned p = 0; p <= kMaxOrder; ++p) {
+      bits[p] += static_cast<std::uint64_t>(std::bit_width(zigzag(d)));
+      const std::uint64_t next = d - prev[p];
+      prev[p] = d;
+      d = next;
     }
   }
-  return {best, second};
+  return bits;
+}
+
+// The order of difference whose zigzag-coded residuals have the fewest significant bits, and that count.
+std::pair<unsigned, std::uint64_t> likelyOrder(const std::vector<std::uint64_t>& u) {
+  const auto bits = orderBits(u);
+  unsigned best = 0;
+  for (unsigned p = 1; p <= kMaxOrder; ++p)
+    if (bits[p] < bits[best]) best = p;
+  return {best, bits[best]};
+}
+
+// The transform whose residuals have the fewest significant bits (zigzag-coded for the differences of
+// order 0…kMaxOrder, as they are for xor with the previous value), and that count.
+std::pair<unsigned, std::uint64_t> likelyTransform(const std::vector<std::uint64_t>& u) {
+  auto [order, bestBits] = likelyOrder(u);
+  unsigned best = zigzag0 + order;
+  std::uint64_t xorBits = u.empty() ? 0 : static_cast<std::uint64_t>(std::bit_width(u[0]));
+  for (std::size_t i = 1; i < u.size(); ++i) xorBits += static_cast<std::uint64_t>(std::bit_width(u[i] ^ u[i - 1]));
+  if (xorBits < bestBits) best = xorPrev, bestBits = xorBits;
+  return {best, bestBits};
 }
 
 // Byte b of value i goes to b·n + i.
@@ -134,29 +144,18 @@ namespace series_format {
 std::uint64_t valueBits(std::span<const double> values) {
   std::vector<std::uint64_t> u(values.size());
   if (!u.empty()) std::memcpy(u.data(), values.data(), u.size() * 8);
-  std::uint64_t best = ~0ULL;
-  for (unsigned p = 0; p <= kMaxOrder; ++p) {
-    if (p) differenceInPlace(u);
-    best = std::min(best, significantBits(u));
-  }
-  return best;
+  return likelyTransform(u).second;
 }
 
 std::string encodeResiduals(const std::vector<std::uint64_t>& residuals, std::uint64_t* bits) {
   // The order of difference whose zigzag-coded residuals have the fewest significant bits (a smooth
   // prediction error takes a difference or two), then one compression.
-  std::vector<std::uint64_t> w = residuals, best = residuals;
-  std::uint64_t bestBits = significantBits(w);
-  unsigned order = 0;
-  for (unsigned p = 1; p <= kMaxOrder; ++p) {
-    differenceInPlace(w);
-    const auto b = significantBits(w);
-    if (b < bestBits) bestBits = b, order = p, best = w;
-  }
-  if (bits) *bits = bestBits;
-  for (auto& x : best) x = zigzag(x);
+  const auto [order, orderBits] = likelyOrder(residuals);
+  if (bits) *bits = orderBits;
+  std::vector<std::uint64_t> w;
+  forward(residuals, zigzag0 + order, w);
   std::string shuffled;
-  shuffle(best, shuffled);
+  shuffle(w, shuffled);
   std::string out(2 + ZSTD_compressBound(shuffled.size()), '\0');
   out[0] = static_cast<char>(kFormat);
   out[1] = static_cast<char>(zigzag0 + order);
@@ -173,37 +172,17 @@ std::string encodeChunk(std::span<const double> values, bool bestOf) {
   std::vector<std::uint64_t> u(n), w;
   if (n) std::memcpy(u.data(), values.data(), n * 8);
   std::string shuffled, best;
-  unsigned char bestT = stored;
+  // The transform whose residuals have the fewest significant bits, compressed once at kLevel (trial
+  // compressions of the two likeliest orders and of xor made the presets' chunks 0.5 % smaller and a
+  // store a third slower). A partial chunk (the next flush rewrites it) takes the first difference at
+  // zstd's fastest level.
+  const unsigned char bestT = static_cast<unsigned char>(bestOf ? likelyTransform(u).first : zigzag0 + 1);
+  forward(u, bestT, w);
+  shuffle(w, shuffled);
   std::string frame(ZSTD_compressBound(n * 8), '\0');
-  // Candidates: the two orders of difference whose residuals are smallest, and
-  // xor with the previous value; compared at zstd's fastest level, the winner
-  // of a chunk that stays is then compressed at kLevel. A partial chunk (the
-  // next flush rewrites it) takes the first difference at once.
-  std::vector<unsigned> candidates;
-  if (bestOf) {
-    const auto [a, b] = likelyOrders(u);
-    candidates = {zigzag0 + a, zigzag0 + b, xorPrev};
-  } else {
-    candidates = {zigzag0 + 1};
-  }
-  for (unsigned t : candidates) {
-    forward(u, t, w);
-    shuffle(w, shuffled);
-    const std::size_t size =
-        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), 1);
-    if (ZSTD_isError(size)) continue;
-    if (best.empty() || size < best.size()) {
-      best.assign(frame.data(), size);
-      bestT = static_cast<unsigned char>(t);
-    }
-  }
-  if (bestOf && !best.empty()) {
-    forward(u, bestT, w);
-    shuffle(w, shuffled);
-    const std::size_t size =
-        ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(), kLevel);
-    if (!ZSTD_isError(size) && size < best.size()) best.assign(frame.data(), size);
-  }
+  const std::size_t size = ZSTD_compressCCtx(contexts().c, frame.data(), frame.size(), shuffled.data(), shuffled.size(),
+                                             bestOf ? kLevel : 1);
+  if (!ZSTD_isError(size)) best.assign(frame.data(), size);
   std::string out;
   if (best.empty() || best.size() + 2 >= n * 8) {
     // Incompressible: kept as is (still 2 bytes longer than raw, so never taken for format 0).
