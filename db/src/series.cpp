@@ -5,8 +5,13 @@
 #include "series_format.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <functional>
 #include <map>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 
 namespace rl::db {
 
@@ -19,26 +24,78 @@ void writeSeries(sqlite3* db, long long id, const lab::Recorder& rec, std::size_
   const std::size_t nc = rec.channelCount();
   std::vector<lab::Derivation> rules;
   for (const auto& ch : rec.channels()) rules.push_back(ch.derivation);
-  std::vector<double> buf(kSeriesChunkRows * nc);
-  std::vector<std::span<const double>> columns(nc);
-  for (std::size_t k = from / kSeriesChunkRows; k * kSeriesChunkRows < to; ++k) {
-    const std::size_t a = k * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
-    for (std::size_t c = 0; c < nc; ++c) {
-      double* col = buf.data() + c * kSeriesChunkRows;
-      for (std::size_t r = a; r < b; ++r) col[r - a] = rec.at(r, c);
-      columns[c] = std::span<const double>(col, b - a);
+  // A store of many row ranges (a whole run at once) encodes them in parallel, one worker per core (at
+  // most kWorkers), and inserts them in order on this thread as they are ready; a running run's flush
+  // (one or two ranges a second) encodes on this thread alone, leaving the other cores to the run.
+  constexpr std::size_t kWorkers = 4, kParallelFrom = 3;
+  const std::size_t firstRange = from / kSeriesChunkRows, ranges = (to - 1) / kSeriesChunkRows + 1 - firstRange;
+  const std::size_t workers =
+      ranges < kParallelFrom ? 0 : std::min({ranges, kWorkers, std::max<std::size_t>(1, std::thread::hardware_concurrency())});
+  struct Encoded {
+    bool ready = false;
+    std::vector<std::string> blobs;
+    std::exception_ptr error;
+  };
+  std::vector<Encoded> done(ranges);
+  std::mutex m;
+  std::condition_variable cv;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  auto work = [&] {
+    std::vector<double> buf(kSeriesChunkRows * nc);
+    std::vector<std::span<const double>> columns(nc);
+    for (std::size_t i; !stop && (i = next++) < ranges;) {
+      Encoded e;
+      try {
+        const std::size_t a = (firstRange + i) * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
+        for (std::size_t c = 0; c < nc; ++c) {
+          double* col = buf.data() + c * kSeriesChunkRows;
+          for (std::size_t r = a; r < b; ++r) col[r - a] = rec.at(r, c);
+          columns[c] = std::span<const double>(col, b - a);
+        }
+        // A chunk that is full, or the run's last, stays: the best encoding. A partial one
+        // is rewritten by the next flush: a quick one.
+        const bool stays = final || b - a == kSeriesChunkRows;
+        e.blobs = encodeChunkGroup(columns, stays, rules, a);
+      } catch (...) {
+        e.error = std::current_exception();
+      }
+      e.ready = true;
+      std::lock_guard lock(m);
+      done[i] = std::move(e);
+      cv.notify_all();
     }
-    // A chunk that is full, or the run's last, stays: the best encoding. A partial one
-    // is rewritten by the next flush: a quick one.
-    const bool stays = final || b - a == kSeriesChunkRows;
-    const auto blobs = encodeChunkGroup(columns, stays, rules, a);
-    for (std::size_t c = 0; c < nc; ++c) {
-      const std::string& blob = blobs[c];
-      s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
-      s.bind(4, static_cast<long long>(a)).bind(5, static_cast<long long>(b - a)).bindBlob(6, blob.data(), blob.size());
-      s.run();
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(work);
+  if (workers == 0) work();
+  std::exception_ptr failure;
+  for (std::size_t i = 0; i < ranges && !failure; ++i) {
+    std::vector<std::string> blobs;
+    {
+      std::unique_lock lock(m);
+      cv.wait(lock, [&] { return done[i].ready; });
+      if (done[i].error) {
+        failure = done[i].error;
+        break;
+      }
+      blobs = std::move(done[i].blobs);
+    }
+    try {
+      const std::size_t k = firstRange + i, a = k * kSeriesChunkRows, b = std::min(to, a + kSeriesChunkRows);
+      for (std::size_t c = 0; c < nc; ++c) {
+        const std::string& blob = blobs[c];
+        s.bind(1, id).bind(2, static_cast<long long>(c)).bind(3, static_cast<long long>(k));
+        s.bind(4, static_cast<long long>(a)).bind(5, static_cast<long long>(b - a)).bindBlob(6, blob.data(), blob.size());
+        s.run();
+      }
+    } catch (...) {
+      failure = std::current_exception();
     }
   }
+  stop = true;
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
 }
 
 std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::vector<lab::Channel>& layout,
