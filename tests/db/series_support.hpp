@@ -1,5 +1,6 @@
 // Helpers of the series tests: a temporary directory, bit-for-bit comparison,
-// the run record's channel list, and reading a stored run back.
+// the run record's channel list, reading a stored run back, and two small
+// synthetic runs.
 #pragma once
 
 #include "robustlab/db/database.hpp"
@@ -10,8 +11,10 @@
 
 #include <bit>
 #include <cstdint>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -50,6 +53,62 @@ inline void expectReadsBack(rl::db::Database& db, long long id, const rl::lab::R
     for (std::size_t i = 0; i < count; ++i)
       for (std::size_t k = 0; k < pick.size(); ++k)
         ASSERT_TRUE(sameBits(page->at(i, k), rec.at(first + i, pick[k]))) << pick[k] << " row " << first + i;
+  }
+}
+
+// Three channels (t, a noisy q1, tau1), the run record that holds them, and the recorder filled.
+inline std::vector<rl::lab::Channel> channels() {
+  return {{"t", "s", "time", -1, ""}, {"q1", "rad", "q", 0, ""}, {"tau1", "N·m", "tau", 0, ""}};
+}
+
+inline rl::db::RunRecord meta() {
+  rl::db::RunRecord m;
+  m.scenario = "synthetic";
+  m.controller = "smc";
+  m.duration = 10;
+  m.Ts = 0.0005;
+  m.createdAt = rl::db::isoNow();
+  m.channels = channelsJson(channels());
+  return m;
+}
+
+inline void fill(rl::lab::Recorder& rec, std::size_t rows) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<> noise(0, 1e-4);
+  rec.reserveAhead(rows - rec.published());
+  for (std::size_t r = rec.published(); r < rows; ++r) {
+    auto row = rec.beginRow();
+    row[0] = static_cast<double>(r) * 0.0005;
+    row[1] = 1 - std::exp(-0.001 * static_cast<double>(r)) + noise(rng);
+    row[2] = std::sin(0.01 * static_cast<double>(r));
+    rec.commitRow();
+  }
+}
+
+// Channels that repeat others exactly (q_true = q without noise, z1 = e, e = q − q_d), and the
+// recorder filled with them.
+inline std::vector<rl::lab::Channel> relatedChannels() {
+  return {{"t", "s", "time", -1, ""},         {"q1", "rad", "q", 0, ""},        {"qd1", "rad", "q_d", 0, ""},
+          {"e1", "rad", "e", 0, ""},          {"z1", "rad", "signal", -1, ""}, {"q_true1", "rad", "q_true", 0, ""},
+          {"tau1", "N·m", "tau", 0, ""},      {"near", "rad", "signal", -1, ""}};
+}
+
+inline void fillRelated(rl::lab::Recorder& rec, std::size_t rows) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<> noise(-1e-4, 1e-4);
+  rec.reserveAhead(rows - rec.published());
+  for (std::size_t r = rec.published(); r < rows; ++r) {
+    auto row = rec.beginRow();
+    const double t = static_cast<double>(r) * 0.0005;
+    row[0] = t;
+    row[1] = std::sin(t) + noise(rng);
+    row[2] = std::sin(t + 0.1);
+    row[3] = row[1] - row[2];                            // e = q − q_d, as the recorder computes it
+    row[4] = row[3];                                     // z1 = e
+    row[5] = row[1];                                     // q_true = q (no noise)
+    row[6] = 40 * row[3] + noise(rng);
+    row[7] = r == rows - 1 ? row[1] + 1e-12 : row[1];  // equal but for the last row: values
+    rec.commitRow();
   }
 }
 
