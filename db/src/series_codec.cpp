@@ -215,12 +215,30 @@ void decodeChunk(const void* blob, std::size_t bytes, std::span<double> out) {
     return;
   }
   if (t != none && t != delta && t != xorPrev && t != delta2 && !isZigzag(t)) throw DbError("series chunk: unknown transform");
-  std::string shuffled(n * 8, '\0');
-  const std::size_t got = ZSTD_decompressDCtx(contexts().d, shuffled.data(), shuffled.size(), p + 2, bytes - 2);
+  // Decompressed into the thread's buffer (kept between chunks), then one pass per value.
+  thread_local std::vector<unsigned char> shuffled;
+  if (shuffled.size() < n * 8) shuffled.resize(n * 8);
+  const std::size_t got = ZSTD_decompressDCtx(contexts().d, shuffled.data(), n * 8, p + 2, bytes - 2);
   if (ZSTD_isError(got) || got != n * 8)
     throw DbError(std::string("series chunk: damaged (") + (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size") + ")");
+  if (isZigzag(t) && t - zigzag0 <= 3) {
+    // The common transforms in one pass: gather the value's 8 bytes, undo the zigzag, then the running sums.
+    const unsigned order = t - zigzag0;
+    const unsigned char* b = shuffled.data();
+    std::uint64_t s1 = 0, s2 = 0, s3 = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t v = 0;
+      for (std::size_t k = 0; k < 8; ++k) v |= static_cast<std::uint64_t>(b[k * n + i]) << (8 * k);
+      v = unzigzag(v);
+      if (order >= 1) v = s1 += v;
+      if (order >= 2) v = s2 += v;
+      if (order >= 3) v = s3 += v;
+      out[i] = std::bit_cast<double>(v);
+    }
+    return;
+  }
   std::vector<std::uint64_t> w;
-  unshuffle(reinterpret_cast<const unsigned char*>(shuffled.data()), n, w);
+  unshuffle(shuffled.data(), n, w);
   inverse(w, t);
   if (n) std::memcpy(out.data(), w.data(), n * 8);
 }

@@ -3,15 +3,19 @@
 // losslessly (bit-exact).
 //
 // Chunk encoding: the float64 bit patterns go through one integer transform —
-// a difference of order 0–6 with the residuals zigzag-coded (the two orders
-// whose residuals have the fewest significant bits are tried), or xor with the
-// previous value; the one that compresses best is kept per chunk — then a byte
-// shuffle (all first bytes, then all second bytes, …), then zstd. Blob = [1:
+// a difference of order 0–6 with the residuals zigzag-coded, or xor with the
+// previous value; per chunk the one whose residuals have the fewest significant
+// bits — then a byte shuffle (all first bytes, then all second bytes, …), then
+// zstd. Blob = [1:
 // format 1][1: transform][zstd frame of n·8 bytes]. Only integer arithmetic,
 // so the round trip is exact on any build. Chunks written before the zigzag
 // transforms (none, delta, xor, second-order delta) still decode. Transform 32:
-// a relation to other channels of the same rows, or a rule the run declared
-// for the channel (encodeChunkGroup).
+// a relation to other channels of the same rows, a rule the run declared for
+// the channel, or a prediction from other channels (encodeChunkGroup).
+//
+// A store of three or more row ranges encodes them in parallel (a worker per
+// core, at most 4) and inserts them in order; smaller writes stay on the
+// caller's thread.
 //
 // A running run is flushed incrementally: writeSeries(from, to) writes the
 // chunks rows [from, to) touch, the last one possibly partial; the next flush
@@ -35,9 +39,10 @@ namespace rl::db {
 
 inline constexpr std::size_t kSeriesChunkRows = 8192;
 
-// Encodes n values, bit-exact with decodeChunk. `best`: tries the likely
-// transforms and keeps the smallest (for chunks that stay); otherwise only the
-// first difference at a faster level (a partial chunk that the next flush rewrites).
+// Encodes n values, bit-exact with decodeChunk. `best`: the transform whose
+// residuals have the fewest significant bits, at zstd level 3 (for chunks that
+// stay); otherwise the first difference at level 1 (a partial chunk that the
+// next flush rewrites).
 std::string encodeChunk(std::span<const double> values, bool best = true);
 // Decodes into `out` (its size is the value count); DbError when the blob is
 // damaged or does not hold out.size() values. Also reads format 0 (raw float64).
