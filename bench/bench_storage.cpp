@@ -25,36 +25,6 @@
 #include <string>
 #include <vector>
 
-namespace {
-// The most chunks of one row range that reading one channel decodes: itself and what it refers to, transitively.
-std::size_t widestRead(const std::vector<std::string>& blobs) {
-  const std::size_t nc = blobs.size();
-  std::vector<std::vector<std::size_t>> refs(nc);
-  for (std::size_t c = 0; c < nc; ++c)
-    if (const auto r = rl::db::chunkRelation(blobs[c].data(), blobs[c].size())) {
-      if (r->kind == 5) refs[c] = r->refs;
-      else if (r->kind == 1) refs[c] = {r->a, r->b};
-      else if (r->kind != 3) refs[c] = {r->a};
-    }
-  std::size_t widest = 0;
-  for (std::size_t c = 0; c < nc; ++c) {
-    std::vector<char> seen(nc, 0);
-    std::vector<std::size_t> stack = {c};
-    std::size_t count = 0;
-    while (!stack.empty()) {
-      const std::size_t k = stack.back();
-      stack.pop_back();
-      if (k >= nc || seen[k]) continue;
-      seen[k] = 1;
-      ++count;
-      for (std::size_t r : refs[k]) stack.push_back(r);
-    }
-    widest = std::max(widest, count);
-  }
-  return widest;
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
   std::string dir;
@@ -100,7 +70,10 @@ int main(int argc, char** argv) {
       }
       auto t0 = Clock::now();
       const auto blobs = rl::db::encodeChunkGroup(in, true, rules, a);
-      if (a == 0) widest = widestRead(blobs);
+      if (a == 0) {
+        const auto chunks = rl::db::chunksRead(blobs);
+        widest = *std::max_element(chunks.begin(), chunks.end());
+      }
       auto t1 = Clock::now();
       rl::db::decodeChunkGroup(blobs, out);
       auto t2 = Clock::now();

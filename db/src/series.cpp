@@ -135,7 +135,7 @@ std::unique_ptr<lab::Recorder> readSeries(sqlite3* db, long long id, const std::
     if ((r.kind == 3 || r.kind == 4) && r.row0 != static_cast<std::size_t>(groupFirst))
       throw DbError(run + "series chunk at row " + std::to_string(groupFirst) + " says it starts at row " +
                     std::to_string(r.row0));
-    const auto refs = series_format::relationReferents(r);
+    const auto refs = relationReferents(r);
     for (std::size_t k : refs)
       if (k >= layout.size()) throw DbError(run + "series chunk: a relation to a channel the run does not have");
     std::vector<std::span<const double>> in;

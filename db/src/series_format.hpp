@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,9 +21,23 @@ enum Transform : unsigned char { none = 0, delta = 1, xorPrev = 2, delta2 = 3, z
 
 // The values of a relation from its referents' values, in the order relationReferents lists them.
 void applyRelation(const ChunkRelation& r, std::span<const std::span<const double>> refs, std::span<double> out);
-// The channels a relation refers to: {a, b} for a difference, none for row times, the features'
-// channels for a prediction, else {a}.
-std::vector<std::size_t> relationReferents(const ChunkRelation& r);
+
+// The channels a read of channel x needs, x included (refs[k]: what channel k refers to), marked.
+std::vector<char> closureOf(const std::vector<std::vector<std::size_t>>& refs, std::size_t x);
+
+// Little-endian fields of the blobs.
+template <class T>
+void put(std::string& out, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
+}
+template <class T>
+T get(const unsigned char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
 
 // The value codec's estimate of a chunk's cost (series_codec.cpp): the significant bits of its
 // best difference's zigzag-coded residuals. And a chunk of 64-bit residuals, their best difference

@@ -21,7 +21,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <functional>
 
 namespace rl::db::series_format {
 
@@ -36,19 +35,6 @@ constexpr std::size_t kSampleRows = 1024;   // rows of the range the features ar
 constexpr std::size_t kBlockRows = 1024;    // rows a block of coefficients
 constexpr std::size_t kMaxReads = 8;        // chunks a read of one channel may decode (itself and its referents)
 constexpr std::size_t kMaxChannels = 64;    // wider groups are stored without predictions (the choice grows as channels²)
-
-template <class T>
-void put(std::string& out, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  out.append(b, sizeof(T));
-}
-template <class T>
-T get(const unsigned char* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  return v;
-}
 
 std::uint64_t bitsOf(double x) { return std::bit_cast<std::uint64_t>(x); }
 
@@ -240,32 +226,11 @@ void predictChannels(const std::vector<std::span<const double>>& columns, std::v
     return std::max(r, 0.0) / std::max(G(t, t), 1e-300);
   };
   // Whether decoding channel j needs channel c (through what j refers to, transitively).
-  const auto reaches = [&](std::size_t j, std::size_t c) {
-    std::vector<char> seen(nc, 0);
-    std::function<bool(std::size_t)> visit = [&](std::size_t k) {
-      if (k == c) return true;
-      if (k >= nc || seen[k]) return false;
-      seen[k] = 1;
-      for (std::size_t r : refs[k])
-        if (visit(r)) return true;
-      return false;
-    };
-    return visit(j);
-  };
+  const auto reaches = [&](std::size_t j, std::size_t c) { return closureOf(refs, j)[c] != 0; };
   // The chunks a read of channel x decodes: x and what it refers to, transitively.
   const auto readWidth = [&](std::size_t x) {
-    std::vector<char> seen(nc, 0);
-    std::vector<std::size_t> stack = {x};
-    std::size_t count = 0;
-    while (!stack.empty()) {
-      const std::size_t k = stack.back();
-      stack.pop_back();
-      if (k >= nc || seen[k]) continue;
-      seen[k] = 1;
-      ++count;
-      for (std::size_t r : refs[k]) stack.push_back(r);
-    }
-    return count;
+    const auto seen = closureOf(refs, x);
+    return static_cast<std::size_t>(std::count(seen.begin(), seen.end(), 1));
   };
   // Whether channel c may refer to `cand`: no read of a channel (c's or one that needs c) decodes more than kMaxReads chunks.
   const auto fits = [&](std::size_t c, const std::vector<std::size_t>& cand) {

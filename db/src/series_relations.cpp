@@ -50,19 +50,6 @@ bool holds(std::span<const double> c, F f) {
 constexpr std::size_t kFilteredBytes = kRelationBytes + 24, kRowTimesBytes = kRelationBytes + 16,
                       kSensorBytes = kRelationBytes + 38;
 
-template <class T>
-void put(std::string& out, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  out.append(b, sizeof(T));
-}
-template <class T>
-T get(const unsigned char* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  return v;
-}
-
 std::string relationBlob(const ChunkRelation& r) {
   std::string out(kRelationBytes, '\0');
   out[0] = static_cast<char>(kFormat);
@@ -183,13 +170,38 @@ void applyRelation(const ChunkRelation& r, std::span<const std::span<const doubl
   }
 }
 
+std::vector<char> closureOf(const std::vector<std::vector<std::size_t>>& refs, std::size_t x) {
+  std::vector<char> seen(refs.size(), 0);
+  std::vector<std::size_t> stack = {x};
+  while (!stack.empty()) {
+    const std::size_t k = stack.back();
+    stack.pop_back();
+    if (k >= refs.size() || seen[k]) continue;
+    seen[k] = 1;
+    for (std::size_t r : refs[k]) stack.push_back(r);
+  }
+  return seen;
+}
+}  // namespace series_format
+
 std::vector<std::size_t> relationReferents(const ChunkRelation& r) {
   if (r.kind == 3) return {};
   if (r.kind == 1) return {r.a, r.b};
   if (r.kind == 5) return r.refs;
   return {r.a};
 }
-}  // namespace series_format
+
+std::vector<std::size_t> chunksRead(const std::vector<std::string>& blobs) {
+  std::vector<std::vector<std::size_t>> refs(blobs.size());
+  for (std::size_t c = 0; c < blobs.size(); ++c)
+    if (const auto r = chunkRelation(blobs[c].data(), blobs[c].size())) refs[c] = relationReferents(*r);
+  std::vector<std::size_t> out(blobs.size());
+  for (std::size_t c = 0; c < blobs.size(); ++c) {
+    const auto seen = closureOf(refs, c);
+    out[c] = static_cast<std::size_t>(std::count(seen.begin(), seen.end(), 1));
+  }
+  return out;
+}
 
 std::vector<std::string> encodeChunkGroup(const std::vector<std::span<const double>>& columns, bool best,
                                           std::span<const lab::Derivation> rules, std::size_t firstRow) {

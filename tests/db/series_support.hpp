@@ -5,6 +5,7 @@
 
 #include "robustlab/db/database.hpp"
 #include "robustlab/lab/recorder.hpp"
+#include "robustlab/lab/run.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -110,6 +111,27 @@ inline void fillRelated(rl::lab::Recorder& rec, std::size_t rows) {
     row[7] = r == rows - 1 ? row[1] + 1e-12 : row[1];  // equal but for the last row: values
     rec.commitRow();
   }
+}
+
+// Runs `run` to its end as labd records it — the run's record created first, its samples flushed every
+// 3,000 steps, then stored completed — and returns the run's id.
+inline long long storeFlushedRun(rl::db::Database& db, rl::lab::Run& run) {
+  const auto& rec = run.recorder();
+  auto m = meta();
+  m.channels = channelsJson(rec.channels());
+  m.id = db.createRun(m);
+  std::size_t flushed = 0;
+  while (run.status() == rl::lab::RunStatus::running) {
+    for (int k = 0; k < 3000 && run.step(); ++k) run.reserveAhead();
+    const std::size_t upTo = rec.published();
+    db.flushRun(m, rec, flushed, upTo);
+    flushed = upTo;
+  }
+  auto fin = m;
+  fin.status = "completed";
+  fin.rows = static_cast<long long>(rec.published());
+  db.storeRun(fin, rec, rec.published(), flushed);
+  return m.id;
 }
 
 }  // namespace rl::test

@@ -63,13 +63,8 @@ std::vector<std::size_t> predicted(const std::vector<std::string>& blobs) {
 bool hasLoop(const std::vector<std::string>& blobs) {
   const std::size_t nc = blobs.size();
   std::vector<std::vector<std::size_t>> refs(nc);
-  for (std::size_t c = 0; c < nc; ++c) {
-    const auto r = rl::db::chunkRelation(blobs[c].data(), blobs[c].size());
-    if (!r) continue;
-    if (r->kind == 5) refs[c] = r->refs;
-    else if (r->kind == 1) refs[c] = {r->a, r->b};
-    else if (r->kind != 3) refs[c] = {r->a};
-  }
+  for (std::size_t c = 0; c < nc; ++c)
+    if (const auto r = rl::db::chunkRelation(blobs[c].data(), blobs[c].size())) refs[c] = rl::db::relationReferents(*r);
   std::vector<int> state(nc, 0);  // 0 unseen, 1 on the path, 2 done
   std::function<bool(std::size_t)> visit = [&](std::size_t c) {
     if (state[c] == 1) return true;
@@ -164,6 +159,13 @@ TEST(SeriesPrediction, NoChannelNeedsItselfToBeDecoded) {
   EXPECT_EQ(blobs[3].size(), 31u) << "the rule";
   EXPECT_GE(predicted(blobs).size(), 2u);
   EXPECT_FALSE(hasLoop(blobs));
+  // A read of one channel decodes what it refers to, transitively, and at most 8 chunks.
+  const auto reads = rl::db::chunksRead(blobs);
+  EXPECT_EQ(reads[3], reads[2] + 1) << "the rule's channel and everything channel 2 needs";
+  for (std::size_t c = 0; c < reads.size(); ++c) {
+    EXPECT_GE(reads[c], 1u);
+    EXPECT_LE(reads[c], 8u);
+  }
   expectGroupRoundTrip(cols, blobs);
 }
 
@@ -228,32 +230,14 @@ TEST(SeriesStore, ARunsPredictedChannelsReadBackBitForBit) {
   const auto& rec = run.recorder();
   rl::test::TempDir dir;
   Database db(dir.path / "predictions.db");
-  rl::db::RunRecord m;
-  m.scenario = "ch2-cool-tracking";
-  m.controller = "smc";
-  m.duration = 5;
-  m.Ts = 0.0005;
-  m.createdAt = rl::db::isoNow();
-  m.channels = rl::test::channelsJson(rec.channels());
-  m.id = db.createRun(m);
-  std::size_t flushed = 0;
-  while (run.status() == rl::lab::RunStatus::running) {
-    for (int k = 0; k < 3000 && run.step(); ++k) run.reserveAhead();
-    const std::size_t upTo = rec.published();
-    db.flushRun(m, rec, flushed, upTo);
-    flushed = upTo;
-  }
+  const long long id = rl::test::storeFlushedRun(db, run);
   const std::size_t rows = rec.published();
-  auto fin = m;
-  fin.status = "completed";
-  fin.rows = static_cast<long long>(rows);
-  db.storeRun(fin, rec, rows, flushed);
   const int s1 = rec.channelIndex("s1"), tau1 = rec.channelIndex("tau1"), qt1 = rec.channelIndex("q_true1");
   ASSERT_GE(s1, 0);
   const auto kinds = db.read([&](sqlite3* h) {
     std::vector<int> k;
     rl::db::Stmt st(h, "SELECT data FROM series WHERE run_id=? AND channel=? ORDER BY first_row");
-    st.bind(1, m.id).bind(2, static_cast<long long>(s1));
+    st.bind(1, id).bind(2, static_cast<long long>(s1));
     while (st.step()) {
       std::size_t n = 0;
       const void* blob = st.blob(0, &n);
@@ -265,13 +249,13 @@ TEST(SeriesStore, ARunsPredictedChannelsReadBackBitForBit) {
   EXPECT_EQ(kinds, (std::vector<int>{5, 5})) << "s1 predicted in both row ranges";
   const long long stored = db.read([&](sqlite3* h) {
     rl::db::Stmt st(h, "SELECT sum(length(data)) FROM series WHERE run_id=?");
-    st.bind(1, m.id);
+    st.bind(1, id);
     st.step();
     return st.i64(0);
   });
   EXPECT_LT(static_cast<double>(stored) / static_cast<double>(rows * rec.channelCount()), 2.3);
   const auto ch = [](int c) { return static_cast<std::size_t>(c); };
-  rl::test::expectReadsBack(db, m.id, rec, 8000, 1500, {{ch(s1)}, {ch(tau1), ch(s1)}, {ch(qt1)}});
+  rl::test::expectReadsBack(db, id, rec, 8000, 1500, {{ch(s1)}, {ch(tau1), ch(s1)}, {ch(qt1)}});
 }
 
 }  // namespace

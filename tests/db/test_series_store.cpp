@@ -148,26 +148,12 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   ASSERT_EQ(rec.channels()[static_cast<std::size_t>(dq1)].derivation.of, q1);
   TempDir dir;
   Database db(dir.path / "rules.db");
-  auto m = meta();
-  m.channels = channelsJson(rec.channels());
-  m.id = db.createRun(m);
-  std::size_t flushed = 0;
-  while (run.status() == rl::lab::RunStatus::running) {
-    for (int k = 0; k < 3000 && run.step(); ++k) run.reserveAhead();
-    const std::size_t upTo = rec.published();
-    db.flushRun(m, rec, flushed, upTo);
-    flushed = upTo;
-  }
-  const std::size_t rows = rec.published();
-  ASSERT_EQ(rows, 10001u);
-  auto fin = m;
-  fin.status = "completed";
-  fin.rows = static_cast<long long>(rows);
-  db.storeRun(fin, rec, rows, flushed);
+  const long long id = storeFlushedRun(db, run);
+  ASSERT_EQ(rec.published(), 10001u);
   auto countOf = [&](int channel, int bytes) {
     return db.read([&](sqlite3* h) {
       rl::db::Stmt s(h, "SELECT count(*) FROM series WHERE run_id=? AND channel=? AND length(data)=?");
-      s.bind(1, m.id).bind(2, static_cast<long long>(channel)).bind(3, static_cast<long long>(bytes));
+      s.bind(1, id).bind(2, static_cast<long long>(channel)).bind(3, static_cast<long long>(bytes));
       s.step();
       return s.i64(0);
     });
@@ -176,7 +162,7 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   EXPECT_EQ(countOf(q1, 45), 1) << "q1 as the sensor's rule in the first chunk";
   const long long q1Later = db.read([&](sqlite3* h) {
     rl::db::Stmt st(h, "SELECT length(data) FROM series WHERE run_id=? AND channel=? AND first_row=8192");
-    st.bind(1, m.id).bind(2, static_cast<long long>(q1));
+    st.bind(1, id).bind(2, static_cast<long long>(q1));
     st.step();
     return st.i64(0);
   });
@@ -185,7 +171,7 @@ TEST(SeriesStore, ARunsDeclaredRulesReadBackBitForBit) {
   EXPECT_EQ(countOf(t, 23), 2) << "t as the rule in both chunks";
   const auto ch = [](int c) { return static_cast<std::size_t>(c); };
   // e1 = q1 − qd1 with q1 the sensor's rule; dq1 filtered from q1.
-  expectReadsBack(db, m.id, rec, 8000, 1500, {{ch(dq1)}, {ch(t)}, {ch(e1)}, {ch(t), ch(dq1), ch(q1)}});
+  expectReadsBack(db, id, rec, 8000, 1500, {{ch(dq1)}, {ch(t)}, {ch(e1)}, {ch(t), ch(dq1), ch(q1)}});
 }
 
 // Databases from before compression hold raw float64 chunks: the named

@@ -98,6 +98,12 @@ struct ChunkRelation {
   std::string residual{};      // an encodeChunk blob of the residuals' bit patterns
 };
 std::optional<ChunkRelation> chunkRelation(const void* blob, std::size_t bytes);
+// The channels a relation refers to: {a, b} for a difference, none for row times, the features'
+// channels for a prediction, else {a}.
+std::vector<std::size_t> relationReferents(const ChunkRelation& r);
+// Per channel of a group written by encodeChunkGroup: the chunks a read of that channel alone decodes
+// (itself and what it refers to, transitively).
+std::vector<std::size_t> chunksRead(const std::vector<std::string>& blobs);
 // Decodes a group written by encodeChunkGroup (all channels of one row range).
 void decodeChunkGroup(const std::vector<std::string>& blobs, std::vector<std::span<double>> out);
 
